@@ -1,0 +1,273 @@
+//! One co-rotational beam element described by natural deformation modes
+//! (Zayer, "A nonlinear static approach for curve editing", sections 3.1-3.4).
+//!
+//! The element joins vertices 1 and 2, with unknowns
+//! `q = (x1, y1, theta1, x2, y2, theta2)`. In the frame that rotates with its
+//! chord, its three natural modes are
+//!
+//! ```text
+//! r1 = l - l0              extension (l the current chord length)
+//! r2 = tb2 - tb1           symmetric bending
+//! r3 = tb1 + tb2           anti-symmetric bending
+//! tbk = wrap(theta_k - alpha),  alpha = phi - phi0
+//! ```
+//!
+//! where `phi` is the chord's angle and `phi0` its rest angle. The relative
+//! rotations `tbk` are wrapped to `(-pi, pi]` so that a vertex rotation past
+//! `2 pi` (loops) never shows up as strain. The strain energy is
+//!
+//! ```text
+//! U = 1/2 EA/l0 e^2 + 1/2 EI/l0 r2^2 + 1/2 3EI/((1+Psi) l0) r3^2
+//! e = r1 + l0 (r2^2/24 + r3^2/40)      (nonlinear model, eq. 16)
+//! e = r1                               (co-rotational model)
+//! ```
+//!
+//! Its Hessian in the modes contains `N l0 (1/12, 1/20) = 2 N l0 (1/24, 1/40)`,
+//! the paper's nonlinearity correction (eq. 16), and for `Psi = 0` the end
+//! moments are the textbook `EI/l0 (4 tb1 + 2 tb2)` and `EI/l0 (2 tb1 + 4 tb2)`.
+//! Internal forces are the gradient of `U` and the tangent its Hessian, exact
+//! and symmetric by construction.
+//!
+//! The linear model uses the same stiffness on the modes linearised about the
+//! rest shape (the paper's eq. 2 rotated into the rest chord's frame).
+
+use nalgebra::{SMatrix, SVector, Vector2};
+
+use crate::model::{Material, ModelKind, Theory};
+
+pub type Vec6 = SVector<f64, 6>;
+pub type Mat6 = SMatrix<f64, 6, 6>;
+
+/// Rest data and stiffness of one element.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ElementRest {
+    /// Rest chord length.
+    pub l0: f64,
+    /// Rest chord angle (radians, counter-clockwise from +x).
+    pub phi0: f64,
+    /// Axial stiffness `EA / l0`.
+    pub ka: f64,
+    /// Symmetric bending stiffness `EI / l0`.
+    pub ks: f64,
+    /// Anti-symmetric bending stiffness `3 EI / ((1 + Psi) l0)`.
+    pub kb: f64,
+}
+
+impl ElementRest {
+    pub fn new(p1: Vector2<f64>, p2: Vector2<f64>, material: &Material) -> Self {
+        let d = p2 - p1;
+        let l0 = d.norm();
+        let phi0 = d.y.atan2(d.x);
+        let (e, g, a, i) = (material.e, material.g, material.a, material.i);
+        let psi = match material.theory {
+            Theory::EulerBernoulli => 0.0,
+            Theory::Timoshenko => 12.0 * e * i / (g * a * l0 * l0),
+        };
+        ElementRest { l0, phi0, ka: e * a / l0, ks: e * i / l0, kb: 3.0 * e * i / ((1.0 + psi) * l0) }
+    }
+}
+
+/// Wraps an angle to `(-pi, pi]`.
+#[inline]
+pub fn wrap_angle(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    if a > -PI && a <= PI {
+        return a;
+    }
+    let w = (a + PI).rem_euclid(TAU) - PI;
+    if w <= -PI { w + TAU } else { w }
+}
+
+/// Natural deformation modes `(r1, r2, r3)` of an element in a configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Modes {
+    pub r1: f64,
+    pub r2: f64,
+    pub r3: f64,
+}
+
+/// Everything the co-rotational kinematics gives for one configuration.
+struct Kinematics {
+    d: Vector2<f64>,
+    l: f64,
+    tb1: f64,
+    tb2: f64,
+}
+
+#[inline]
+fn kinematics(rest: &ElementRest, q: &[f64; 6]) -> Kinematics {
+    let d = Vector2::new(q[3] - q[0], q[4] - q[1]);
+    let l = d.norm();
+    let alpha = d.y.atan2(d.x) - rest.phi0;
+    Kinematics { d, l, tb1: wrap_angle(q[2] - alpha), tb2: wrap_angle(q[5] - alpha) }
+}
+
+/// Modes of the linear model, and its constant mode matrix `B` (`r = B u`).
+#[inline]
+fn linear_modes(rest: &ElementRest, u: &[f64; 6]) -> (Modes, [[f64; 6]; 3]) {
+    let (s, c) = rest.phi0.sin_cos();
+    let (n0x, n0y) = (-s, c);
+    let k = 2.0 / rest.l0;
+    let b = [
+        [-c, -s, 0.0, c, s, 0.0],
+        [0.0, 0.0, -1.0, 0.0, 0.0, 1.0],
+        [k * n0x, k * n0y, 1.0, -k * n0x, -k * n0y, 1.0],
+    ];
+    let r = |row: &[f64; 6]| row.iter().zip(u).map(|(a, b)| a * b).sum::<f64>();
+    (Modes { r1: r(&b[0]), r2: r(&b[1]), r3: r(&b[2]) }, b)
+}
+
+/// Natural modes of the element for the given model. `q` are the current
+/// unknowns and `q0` the rest ones (only the linear model uses them).
+pub fn modes(model: ModelKind, rest: &ElementRest, q: &[f64; 6], q0: &[f64; 6]) -> Modes {
+    match model {
+        ModelKind::Linear => {
+            let u: [f64; 6] = std::array::from_fn(|k| q[k] - q0[k]);
+            linear_modes(rest, &u).0
+        }
+        _ => {
+            let k = kinematics(rest, q);
+            Modes { r1: k.l - rest.l0, r2: k.tb2 - k.tb1, r3: k.tb1 + k.tb2 }
+        }
+    }
+}
+
+/// Strain energy from the modes, with `de/dr` and `e`.
+#[inline]
+fn mode_energy(model: ModelKind, rest: &ElementRest, m: &Modes) -> (f64, f64) {
+    let e = match model {
+        ModelKind::Nonlinear => m.r1 + rest.l0 * (m.r2 * m.r2 / 24.0 + m.r3 * m.r3 / 40.0),
+        _ => m.r1,
+    };
+    (0.5 * (rest.ka * e * e + rest.ks * m.r2 * m.r2 + rest.kb * m.r3 * m.r3), e)
+}
+
+/// Strain energy of one element.
+pub fn energy(model: ModelKind, rest: &ElementRest, q: &[f64; 6], q0: &[f64; 6]) -> f64 {
+    mode_energy(model, rest, &modes(model, rest, q, q0)).0
+}
+
+/// Energy, gradient (internal forces) and Hessian (tangent stiffness) of one
+/// element.
+pub struct Evaluation {
+    pub energy: f64,
+    pub grad: Vec6,
+    pub hess: Mat6,
+}
+
+/// Gradient `U_r` and Hessian `U_rr` of the energy with respect to the modes.
+#[inline]
+fn mode_derivatives(model: ModelKind, rest: &ElementRest, m: &Modes) -> (f64, [f64; 3], [[f64; 3]; 3]) {
+    let (u, e) = mode_energy(model, rest, m);
+    let n = rest.ka * e;
+    let (er, err) = match model {
+        ModelKind::Nonlinear => ([1.0, rest.l0 * m.r2 / 12.0, rest.l0 * m.r3 / 20.0], [0.0, rest.l0 / 12.0, rest.l0 / 20.0]),
+        _ => ([1.0, 0.0, 0.0], [0.0, 0.0, 0.0]),
+    };
+    let stiff = [0.0, rest.ks, rest.kb];
+    let r = [m.r1, m.r2, m.r3];
+    let ur: [f64; 3] = std::array::from_fn(|a| n * er[a] + stiff[a] * r[a]);
+    let mut urr = [[0.0; 3]; 3];
+    for a in 0..3 {
+        for b in 0..3 {
+            urr[a][b] = rest.ka * er[a] * er[b];
+        }
+        urr[a][a] += n * err[a] + stiff[a];
+    }
+    (u, ur, urr)
+}
+
+/// Energy, internal forces and tangent of one element.
+pub fn evaluate(model: ModelKind, rest: &ElementRest, q: &[f64; 6], q0: &[f64; 6]) -> Evaluation {
+    if model == ModelKind::Linear {
+        let u: [f64; 6] = std::array::from_fn(|k| q[k] - q0[k]);
+        let (m, b) = linear_modes(rest, &u);
+        let (energy, ur, urr) = mode_derivatives(model, rest, &m);
+        let mut grad = Vec6::zeros();
+        let mut hess = Mat6::zeros();
+        for i in 0..6 {
+            grad[i] = (0..3).map(|a| b[a][i] * ur[a]).sum();
+            for j in 0..6 {
+                hess[(i, j)] = (0..3).flat_map(|a| (0..3).map(move |c| (a, c))).map(|(a, c)| b[a][i] * urr[a][c] * b[c][j]).sum();
+            }
+        }
+        return Evaluation { energy, grad, hess };
+    }
+
+    let k = kinematics(rest, q);
+    let m = Modes { r1: k.l - rest.l0, r2: k.tb2 - k.tb1, r3: k.tb1 + k.tb2 };
+    let (energy, ur, urr) = mode_derivatives(model, rest, &m);
+
+    // From modes r to s = (l, tb1, tb2): r1 = l - l0, r2 = tb2 - tb1, r3 = tb1 + tb2.
+    let t = [[1.0, 0.0, 0.0], [0.0, -1.0, 1.0], [0.0, 1.0, 1.0]];
+    let us: [f64; 3] = std::array::from_fn(|s| (0..3).map(|a| t[a][s] * ur[a]).sum());
+    let mut uss = [[0.0; 3]; 3];
+    for s in 0..3 {
+        for s2 in 0..3 {
+            let mut acc = 0.0;
+            for a in 0..3 {
+                for b in 0..3 {
+                    acc += t[a][s] * urr[a][b] * t[b][s2];
+                }
+            }
+            uss[s][s2] = acc;
+        }
+    }
+
+    // Jacobian of s with respect to q.
+    let (dx, dy, l) = (k.d.x, k.d.y, k.l);
+    let (cx, cy) = (dx / l, dy / l);
+    let l2 = l * l;
+    let (gx, gy) = (-dy / l2, dx / l2); // gradient of phi with respect to d = p2 - p1
+    let jac = [
+        [-cx, -cy, 0.0, cx, cy, 0.0],
+        [gx, gy, 1.0, -gx, -gy, 0.0],
+        [gx, gy, 0.0, -gx, -gy, 1.0],
+    ];
+
+    let mut grad = Vec6::zeros();
+    for i in 0..6 {
+        grad[i] = (0..3).map(|s| jac[s][i] * us[s]).sum();
+    }
+    let mut hess = Mat6::zeros();
+    for i in 0..6 {
+        for j in i..6 {
+            let mut acc = 0.0;
+            for s in 0..3 {
+                let js = jac[s][i];
+                if js == 0.0 {
+                    continue;
+                }
+                for s2 in 0..3 {
+                    acc += js * uss[s][s2] * jac[s2][j];
+                }
+            }
+            hess[(i, j)] = acc;
+        }
+    }
+
+    // Geometric terms: second derivatives of l and phi with respect to d.
+    // d2l/dd2 = (I - c c^T) / l; d2phi/dd2 = [[2 dx dy, dy^2 - dx^2], [dy^2 - dx^2, -2 dx dy]] / l^4;
+    // both tb have d2tb/dd2 = -d2phi/dd2.
+    let l4 = l2 * l2;
+    let hl = [[(1.0 - cx * cx) / l, -cx * cy / l], [-cx * cy / l, (1.0 - cy * cy) / l]];
+    let hphi = [[2.0 * dx * dy / l4, (dy * dy - dx * dx) / l4], [(dy * dy - dx * dx) / l4, -2.0 * dx * dy / l4]];
+    let wtb = us[1] + us[2];
+    let pos = [0usize, 1, 3, 4];
+    for (a, &i) in pos.iter().enumerate() {
+        for (b, &j) in pos.iter().enumerate() {
+            if j < i {
+                continue;
+            }
+            let sign = if (a < 2) == (b < 2) { 1.0 } else { -1.0 };
+            let h = us[0] * hl[a % 2][b % 2] - wtb * hphi[a % 2][b % 2];
+            hess[(i, j)] += sign * h;
+        }
+    }
+    for i in 0..6 {
+        for j in 0..i {
+            hess[(i, j)] = hess[(j, i)];
+        }
+    }
+    Evaluation { energy, grad, hess }
+}

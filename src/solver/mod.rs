@@ -1,0 +1,918 @@
+//! The static equilibrium of an elastic curve: energy, internal forces and
+//! tangent of co-rotational natural-mode beam elements ([`element`]),
+//! assembled into a block-tridiagonal tangent ([`blocks`]), solved by
+//! Newton-Raphson with line search, adaptive sub-stepping of prescribed
+//! motions, escape from saddle points and arc-length continuation of loads.
+//!
+//! ## Constraints: elimination, not Lagrange multipliers
+//! Every constraint here prescribes one degree of freedom (`x`, `y` or
+//! `theta` of a vertex), so the solver eliminates the prescribed unknowns
+//! instead of adding Lagrange multipliers as the paper does. Both satisfy the
+//! constraints exactly; elimination keeps the reduced tangent symmetric
+//! positive definite at a stable equilibrium (a Lagrangian system is always
+//! indefinite), so the same `L D L^T` factorisation both solves the Newton
+//! system and tells, through its inertia, whether the equilibrium is a
+//! minimum of the energy or a saddle. Prescribed values are written into the
+//! state directly, so they hold to the last bit after every solve.
+//!
+//! ## Free rigid motions
+//! When the constraints leave a rigid motion free (for example only the
+//! dragged vertex is held), the tangent is singular. The solver finds the
+//! free combinations of the three rigid modes and holds, for each, one more
+//! unknown at its value in the previous state (the dragged vertex's rotation
+//! first, then the vertex nearest the centroid). Because the energy is
+//! invariant under rigid motions, the equilibria of the augmented problem are
+//! exactly the equilibria of the original one: the extra holds only choose
+//! the one closest to where the curve was. Loads that would do work along a
+//! free rigid motion have no equilibrium, and are refused.
+
+pub mod blocks;
+pub mod element;
+
+use std::fmt;
+
+use crate::model::{Constraints, Curve, Dof, Load, Material, ModelError, ModelKind, Problem, State};
+use blocks::{BlockTridiag, Factor};
+use element::ElementRest;
+
+/// Tuning of the solver; the defaults suit interactive editing.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolverOptions {
+    /// Newton iterations allowed per sub-step.
+    pub max_iterations: usize,
+    /// Relative residual: converged when every free residual entry is below
+    /// `tolerance` times the magnitude of the forces meeting at that dof.
+    pub tolerance: f64,
+    /// Sub-steps allowed for one solve.
+    pub max_substeps: usize,
+    /// Largest prescribed rotation applied in one sub-step (radians).
+    pub max_rotation_step: f64,
+    /// Largest prescribed displacement in one sub-step, as a fraction of the
+    /// curve's rest length.
+    pub max_move_step: f64,
+    /// Directions of negative curvature followed at most, per solve.
+    pub max_escapes: usize,
+}
+
+impl Default for SolverOptions {
+    fn default() -> Self {
+        SolverOptions {
+            max_iterations: 60,
+            tolerance: 1e-10,
+            max_substeps: 4000,
+            max_rotation_step: 0.5,
+            max_move_step: 0.1,
+            max_escapes: 20,
+        }
+    }
+}
+
+/// How a successful solve went.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    pub converged: bool,
+    /// Newton iterations (factorisations) in all, sub-steps included.
+    pub iterations: usize,
+    /// Sub-steps the prescribed motion was split into.
+    pub substeps: usize,
+    /// Largest absolute residual (force or moment) on a free dof.
+    pub residual: f64,
+    /// Total potential energy at the equilibrium.
+    pub energy: f64,
+    /// Saddles left along a direction of negative curvature.
+    pub escapes: usize,
+    /// Whether arc-length continuation was needed to pass a limit point.
+    pub arc_length: bool,
+}
+
+/// An equilibrium and how it was found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Equilibrium {
+    pub state: State,
+    pub report: Report,
+}
+
+/// Why a solve failed. The state the solve started from is untouched.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SolveError {
+    /// The problem itself is invalid.
+    Invalid(ModelError),
+    /// Newton did not converge even on the smallest sub-step.
+    NotConverged { iterations: usize, residual: f64 },
+    /// The tangent is singular at a vertex and no shift could fix it.
+    Singular { vertex: usize },
+    /// Loads do work along a rigid motion left free by the constraints.
+    Unbalanced { motion: &'static str },
+}
+
+impl fmt::Display for SolveError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SolveError::Invalid(e) => write!(f, "invalid problem: {e}"),
+            SolveError::NotConverged { iterations, residual } => {
+                write!(f, "not converged after {iterations} iterations (residual {residual:.3e})")
+            }
+            SolveError::Singular { vertex } => write!(f, "singular tangent at vertex {vertex}"),
+            SolveError::Unbalanced { motion } => write!(
+                f,
+                "the loads push the curve along a free rigid {motion}: pin it so that it cannot move that way"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for SolveError {}
+
+impl From<ModelError> for SolveError {
+    fn from(e: ModelError) -> Self {
+        SolveError::Invalid(e)
+    }
+}
+
+/// One solve: from an equilibrium (with the loads it was in equilibrium
+/// with) to the equilibrium of new constraints and loads.
+#[derive(Clone, Copy, Debug)]
+pub struct Step<'a> {
+    pub from: &'a State,
+    pub from_loads: &'a [Load],
+    pub constraints: &'a Constraints,
+    pub loads: &'a [Load],
+}
+
+/// A solver for one curve, material and model. The element data and the
+/// sparsity pattern are built once; every solve refills the values.
+#[derive(Clone, Debug)]
+pub struct Solver {
+    model: ModelKind,
+    closed: bool,
+    n: usize,
+    elements: Vec<ElementRest>,
+    pairs: Vec<(usize, usize)>,
+    rest_q: Vec<f64>,
+    rest_length: f64,
+    mean_segment: f64,
+    force_scale: f64,
+    pub options: SolverOptions,
+    k: BlockTridiag,
+    factor: Factor,
+    grad: Vec<f64>,
+    gabs: Vec<f64>,
+}
+
+/// Energy, residual and its scale at one configuration.
+struct Residual {
+    potential: f64,
+    max_abs: f64,
+    converged: bool,
+}
+
+impl Solver {
+    pub fn new(curve: &Curve, material: &Material, model: ModelKind) -> Result<Self, ModelError> {
+        material.validate()?;
+        let pts = curve.points();
+        let pairs: Vec<(usize, usize)> = curve.segments().collect();
+        let elements: Vec<ElementRest> =
+            pairs.iter().map(|&(a, b)| ElementRest::new(pts[a].coords, pts[b].coords, material)).collect();
+        let n = curve.vertex_count();
+        let rest_length: f64 = elements.iter().map(|e| e.l0).sum();
+        let force_scale = elements.iter().map(|e| (e.ka * e.l0).max(e.ks).max(e.kb)).fold(0.0, f64::max);
+        Ok(Solver {
+            model,
+            closed: curve.is_closed(),
+            n,
+            mean_segment: rest_length / elements.len() as f64,
+            rest_length,
+            force_scale,
+            elements,
+            pairs,
+            rest_q: State::rest(curve).as_slice().to_vec(),
+            options: SolverOptions::default(),
+            k: BlockTridiag::zeros(n, curve.is_closed()),
+            factor: Factor::default(),
+            grad: vec![0.0; 3 * n],
+            gabs: vec![0.0; 3 * n],
+        })
+    }
+
+    /// A solver for a problem's curve, material and model.
+    pub fn for_problem(problem: &Problem) -> Result<Self, ModelError> {
+        Self::new(&problem.curve, &problem.material, problem.model)
+    }
+
+    pub fn model(&self) -> ModelKind {
+        self.model
+    }
+
+    pub fn vertex_count(&self) -> usize {
+        self.n
+    }
+
+    fn element_q(q: &[f64], a: usize, b: usize) -> [f64; 6] {
+        [q[3 * a], q[3 * a + 1], q[3 * a + 2], q[3 * b], q[3 * b + 1], q[3 * b + 2]]
+    }
+
+    /// Total strain energy of a configuration.
+    pub fn strain_energy(&self, q: &[f64]) -> f64 {
+        self.elements
+            .iter()
+            .zip(&self.pairs)
+            .map(|(e, &(a, b))| {
+                element::energy(self.model, e, &Self::element_q(q, a, b), &Self::element_q(&self.rest_q, a, b))
+            })
+            .sum()
+    }
+
+    fn potential(&self, q: &[f64], f: &[f64]) -> f64 {
+        self.strain_energy(q) - q.iter().zip(f).map(|(a, b)| a * b).sum::<f64>()
+    }
+
+    /// Internal forces (gradient of the strain energy) of a configuration.
+    pub fn internal_forces(&mut self, q: &[f64]) -> Vec<f64> {
+        self.assemble(q, false);
+        self.grad.clone()
+    }
+
+    /// The tangent stiffness (Hessian of the strain energy), unconstrained.
+    pub fn tangent(&mut self, q: &[f64]) -> BlockTridiag {
+        self.assemble(q, true);
+        self.k.clone()
+    }
+
+    /// Assembles energy, gradient, per-dof force magnitudes and, if asked,
+    /// the tangent. Returns the strain energy.
+    fn assemble(&mut self, q: &[f64], hessian: bool) -> f64 {
+        self.grad.iter_mut().for_each(|g| *g = 0.0);
+        self.gabs.iter_mut().for_each(|g| *g = 0.0);
+        if hessian {
+            self.k.fill_zero();
+        }
+        let mut energy = 0.0;
+        for (e, &(a, b)) in self.elements.iter().zip(&self.pairs) {
+            let qe = Self::element_q(q, a, b);
+            let q0 = Self::element_q(&self.rest_q, a, b);
+            let ev = element::evaluate(self.model, e, &qe, &q0);
+            energy += ev.energy;
+            for k in 0..3 {
+                self.grad[3 * a + k] += ev.grad[k];
+                self.grad[3 * b + k] += ev.grad[3 + k];
+                self.gabs[3 * a + k] += ev.grad[k].abs();
+                self.gabs[3 * b + k] += ev.grad[3 + k].abs();
+            }
+            if hessian {
+                self.k.add_element(a, b, &ev.hess);
+            }
+        }
+        energy
+    }
+
+    /// Residual `grad - f` on free dofs into `r` (zero on fixed ones) after
+    /// an assembly, with the convergence test.
+    fn residual(&self, energy: f64, q: &[f64], f: &[f64], fixed: &[bool], r: &mut [f64]) -> Residual {
+        let atol = 1e-12 * self.force_scale;
+        let tol = self.options.tolerance;
+        let mut max_abs: f64 = 0.0;
+        let mut converged = true;
+        for i in 0..r.len() {
+            if fixed[i] {
+                r[i] = 0.0;
+                continue;
+            }
+            r[i] = self.grad[i] - f[i];
+            let a = r[i].abs();
+            max_abs = max_abs.max(a);
+            if !(a <= tol * (self.gabs[i] + f[i].abs()) + atol) {
+                converged = false;
+            }
+        }
+        let potential = energy - q.iter().zip(f).map(|(a, b)| a * b).sum::<f64>();
+        Residual { potential, max_abs, converged }
+    }
+
+    /// Solves `problem` from its rest state with zero initial loads.
+    pub fn solve_problem(&mut self, problem: &Problem) -> Result<Equilibrium, SolveError> {
+        problem.validate()?;
+        let rest = State::rest(&problem.curve);
+        self.solve(Step { from: &rest, from_loads: &[], constraints: &problem.constraints, loads: &problem.loads })
+    }
+
+    /// Finds the equilibrium of `step.constraints` and `step.loads`, starting
+    /// from the equilibrium `step.from` (in equilibrium with
+    /// `step.from_loads`). Prescribed motions are applied in adaptive
+    /// sub-steps, then loads, with arc-length continuation past limit points.
+    /// On failure nothing is changed and the error says why.
+    pub fn solve(&mut self, step: Step<'_>) -> Result<Equilibrium, SolveError> {
+        let n = self.n;
+        step.from.check_fits_count(n)?;
+        for c in step.constraints.iter() {
+            if c.vertex >= n {
+                return Err(ModelError::VertexOutOfRange { vertex: c.vertex, count: n, what: "constraint" }.into());
+            }
+            if !c.value.is_finite() {
+                return Err(ModelError::NonFinite { what: format!("constraint on vertex {}", c.vertex) }.into());
+            }
+        }
+        let f0 = load_vector(n, step.from_loads)?;
+        let f1 = load_vector(n, step.loads)?;
+
+        let mut fixed = vec![false; 3 * n];
+        let mut target = step.from.as_slice().to_vec();
+        for c in step.constraints.iter() {
+            let i = 3 * c.vertex + c.dof.offset();
+            fixed[i] = true;
+            target[i] = c.value;
+        }
+        let user_fixed = fixed.clone();
+        self.hold_free_rigid_modes(step.from.as_slice(), step.constraints, &mut fixed, &f1)?;
+
+        let mut q = step.from.as_slice().to_vec();
+        let mut report = Report {
+            converged: false,
+            iterations: 0,
+            substeps: 0,
+            residual: 0.0,
+            energy: 0.0,
+            escapes: 0,
+            arc_length: false,
+        };
+
+        // Stage 1: prescribed motion under the starting loads.
+        self.displacement_stage(&mut q, &target, &fixed, &f0, &mut report)?;
+        // Stage 2: the loads.
+        if f0 != f1 {
+            self.load_stage(&mut q, &fixed, &f0, &f1, &mut report)?;
+        } else if report.substeps == 0 {
+            // Nothing moved: still make sure the start is an equilibrium.
+            self.newton(&mut q, &fixed, &f1, &mut report)?;
+        }
+
+        // Final residual over every dof the user left free.
+        let energy = self.assemble(&q, false);
+        let mut r = vec![0.0; 3 * n];
+        let res = self.residual(energy, &q, &f1, &user_fixed, &mut r);
+        report.residual = res.max_abs;
+        report.energy = res.potential;
+        report.converged = true;
+        let state = State::from_vec(q).map_err(|_| SolveError::NotConverged {
+            iterations: report.iterations,
+            residual: f64::NAN,
+        })?;
+        Ok(Equilibrium { state, report })
+    }
+
+    /// Holds one extra dof per rigid motion the constraints leave free.
+    fn hold_free_rigid_modes(
+        &self,
+        q: &[f64],
+        constraints: &Constraints,
+        fixed: &mut [bool],
+        f: &[f64],
+    ) -> Result<(), SolveError> {
+        let n = self.n;
+        let (mut cx, mut cy) = (0.0, 0.0);
+        for i in 0..n {
+            cx += q[3 * i];
+            cy += q[3 * i + 1];
+        }
+        cx /= n as f64;
+        cy /= n as f64;
+        let size = self.rest_length.max(f64::MIN_POSITIVE);
+        // Rigid modes at dof i: translation x, translation y, rotation about
+        // the centroid (scaled so that all entries are of order one).
+        let mode = |i: usize| -> [f64; 3] {
+            let v = i / 3;
+            match i % 3 {
+                0 => [1.0, 0.0, -(q[3 * v + 1] - cy) / size],
+                1 => [0.0, 1.0, (q[3 * v] - cx) / size],
+                _ => [0.0, 0.0, 1.0 / size],
+            }
+        };
+        let mut ctc = nalgebra::Matrix3::<f64>::zeros();
+        let mut rows = 0usize;
+        for (i, &fx) in fixed.iter().enumerate() {
+            if fx {
+                let m = nalgebra::Vector3::from(mode(i));
+                ctc += m * m.transpose();
+                rows += 1;
+            }
+        }
+        let eig = ctc.symmetric_eigen();
+        let scale = ctc.trace().max(1.0 / (size * size));
+        let mut free: Vec<nalgebra::Vector3<f64>> = Vec::new();
+        for k in 0..3 {
+            if rows == 0 || eig.eigenvalues[k] <= 1e-10 * scale {
+                free.push(eig.eigenvectors.column(k).into_owned());
+            }
+        }
+        if free.is_empty() {
+            return Ok(());
+        }
+        // Loads doing work along a free motion: no equilibrium exists.
+        let fnorm: f64 = f.iter().map(|v| v.abs()).sum();
+        for c in &free {
+            let work: f64 = (0..3 * n).map(|i| f[i] * nalgebra::Vector3::from(mode(i)).dot(c)).sum();
+            if work.abs() > 1e-9 * fnorm.max(f64::MIN_POSITIVE) && fnorm > 0.0 {
+                let motion = if c[2].abs() > 0.5 { "rotation" } else { "translation" };
+                return Err(SolveError::Unbalanced { motion });
+            }
+        }
+        // Candidates in order of preference: rotations of held vertices, then
+        // the vertex nearest the centroid, then every other dof.
+        let nearest = (0..n)
+            .min_by(|&a, &b| {
+                let da = (q[3 * a] - cx).powi(2) + (q[3 * a + 1] - cy).powi(2);
+                let db = (q[3 * b] - cx).powi(2) + (q[3 * b + 1] - cy).powi(2);
+                da.total_cmp(&db)
+            })
+            .unwrap_or(0);
+        let mut candidates: Vec<usize> = Vec::new();
+        for c in constraints.iter() {
+            candidates.push(3 * c.vertex + 2);
+        }
+        candidates.extend([3 * nearest, 3 * nearest + 1, 3 * nearest + 2]);
+        candidates.extend(0..3 * n);
+        let mut chosen: Vec<Vec<f64>> = Vec::new();
+        for i in candidates {
+            if chosen.len() == free.len() {
+                break;
+            }
+            if fixed[i] {
+                continue;
+            }
+            let m = nalgebra::Vector3::from(mode(i));
+            let mut row: Vec<f64> = free.iter().map(|c| m.dot(c)).collect();
+            let norm0 = row.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if norm0 < 1e-6 {
+                continue;
+            }
+            for prev in &chosen {
+                let dot: f64 = row.iter().zip(prev).map(|(a, b)| a * b).sum();
+                row.iter_mut().zip(prev).for_each(|(a, b)| *a -= dot * b);
+            }
+            let norm = row.iter().map(|v| v * v).sum::<f64>().sqrt();
+            if norm > 0.3 * norm0 {
+                row.iter_mut().for_each(|v| *v /= norm);
+                chosen.push(row);
+                fixed[i] = true;
+            }
+        }
+        Ok(())
+    }
+
+    /// Applies the prescribed values in adaptive sub-steps.
+    fn displacement_stage(
+        &mut self,
+        q: &mut Vec<f64>,
+        target: &[f64],
+        fixed: &[bool],
+        f: &[f64],
+        report: &mut Report,
+    ) -> Result<(), SolveError> {
+        let start = q.clone();
+        let (mut max_rot, mut max_move): (f64, f64) = (0.0, 0.0);
+        for v in 0..self.n {
+            let (i, j, k) = (3 * v, 3 * v + 1, 3 * v + 2);
+            if fixed[i] || fixed[j] {
+                let dx = if fixed[i] { target[i] - start[i] } else { 0.0 };
+                let dy = if fixed[j] { target[j] - start[j] } else { 0.0 };
+                max_move = max_move.max(dx.hypot(dy));
+            }
+            if fixed[k] {
+                max_rot = max_rot.max((target[k] - start[k]).abs());
+            }
+        }
+        if max_rot == 0.0 && max_move == 0.0 {
+            return Ok(());
+        }
+        let move_cap = self.options.max_move_step * self.rest_length;
+        let mut dt_cap = 1.0f64;
+        if self.model != ModelKind::Linear {
+            if max_rot > 0.0 {
+                dt_cap = dt_cap.min(self.options.max_rotation_step / max_rot);
+            }
+            if max_move > 0.0 {
+                dt_cap = dt_cap.min(move_cap / max_move);
+            }
+        }
+        let mut t = 0.0f64;
+        let mut dt = dt_cap;
+        let mut last_error = None;
+        while t < 1.0 {
+            if report.substeps >= self.options.max_substeps || dt < 1e-6 {
+                return Err(last_error.unwrap_or(SolveError::NotConverged {
+                    iterations: report.iterations,
+                    residual: f64::NAN,
+                }));
+            }
+            let t_next = if t + dt >= 1.0 - 1e-12 { 1.0 } else { t + dt };
+            let mut trial = q.clone();
+            for i in 0..trial.len() {
+                if fixed[i] {
+                    trial[i] = start[i] + t_next * (target[i] - start[i]);
+                }
+            }
+            report.substeps += 1;
+            match self.substep(q, &mut trial, fixed, f, report) {
+                Ok(()) => {
+                    *q = trial;
+                    t = t_next;
+                    dt = (2.0 * dt).min(dt_cap);
+                }
+                Err(e @ SolveError::Invalid(_)) => return Err(e),
+                Err(e) => {
+                    last_error = Some(e);
+                    dt *= 0.5;
+                }
+            }
+        }
+        // Exact prescribed values, to the last bit.
+        for i in 0..q.len() {
+            if fixed[i] {
+                q[i] = target[i];
+            }
+        }
+        Ok(())
+    }
+
+    /// One sub-step from the equilibrium `q` to prescribed values already
+    /// written into `trial`: tangent predictor, then Newton.
+    fn substep(
+        &mut self,
+        q: &[f64],
+        trial: &mut Vec<f64>,
+        fixed: &[bool],
+        f: &[f64],
+        report: &mut Report,
+    ) -> Result<(), SolveError> {
+        let n3 = q.len();
+        // Predictor: K_ff dq_f = -(r_f + K_fc dq_c) at the previous equilibrium.
+        let energy = self.assemble(q, true);
+        let mut r = vec![0.0; n3];
+        self.residual(energy, q, f, fixed, &mut r);
+        let dc: Vec<f64> = (0..n3).map(|i| if fixed[i] { trial[i] - q[i] } else { 0.0 }).collect();
+        let mut kdc = vec![0.0; n3];
+        self.k.mul_vec(&dc, &mut kdc);
+        let mut rhs: Vec<f64> = (0..n3).map(|i| if fixed[i] { 0.0 } else { -(r[i] + kdc[i]) }).collect();
+        let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
+        self.k.apply_dirichlet(fixed, scale);
+        if self.factor.factor(&self.k).is_ok() && self.factor.is_positive_definite() {
+            report.iterations += 1;
+            self.factor.solve_in_place(&mut rhs);
+            let max_rot = (0..self.n).filter(|v| !fixed[3 * v + 2]).map(|v| rhs[3 * v + 2].abs()).fold(0.0, f64::max);
+            if self.model != ModelKind::Linear && max_rot > 1.0 {
+                return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
+            }
+            for i in 0..n3 {
+                if !fixed[i] {
+                    trial[i] = q[i] + rhs[i];
+                }
+            }
+        }
+        if trial.iter().any(|v| !v.is_finite()) {
+            return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
+        }
+        self.newton(trial, fixed, f, report)?;
+        if self.model != ModelKind::Linear && self.max_relative_rotation_change(q, trial) > 1.5 {
+            return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
+        }
+        Ok(())
+    }
+
+    /// Largest change of an element's relative rotation between two states:
+    /// a sub-step must follow the curve continuously, never jump a turn.
+    fn max_relative_rotation_change(&self, a: &[f64], b: &[f64]) -> f64 {
+        let mut worst: f64 = 0.0;
+        for (e, &(i, j)) in self.elements.iter().zip(&self.pairs) {
+            let q0 = Self::element_q(&self.rest_q, i, j);
+            let ma = element::modes(self.model, e, &Self::element_q(a, i, j), &q0);
+            let mb = element::modes(self.model, e, &Self::element_q(b, i, j), &q0);
+            worst = worst.max((ma.r2 - mb.r2).abs()).max((ma.r3 - mb.r3).abs());
+        }
+        worst
+    }
+
+    /// Newton-Raphson on the free dofs of `q`, with line search on the total
+    /// potential energy, shifts where the tangent is not positive definite and
+    /// escape along negative curvature from saddles.
+    fn newton(&mut self, q: &mut [f64], fixed: &[bool], f: &[f64], report: &mut Report) -> Result<(), SolveError> {
+        let n3 = q.len();
+        let mut r = vec![0.0; n3];
+        let mut step = vec![0.0; n3];
+        let mut trial = vec![0.0; n3];
+        let mut work = vec![0.0; n3];
+        // Inertia of the unshifted tangent at the latest factorisation.
+        let mut negative_dir: Option<Vec<f64>> = None;
+        let mut factored = false;
+        let mut escapes_here = 0;
+        for _ in 0..self.options.max_iterations {
+            let energy = self.assemble(q, true);
+            let res = self.residual(energy, q, f, fixed, &mut r);
+            if !res.potential.is_finite() {
+                return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
+            }
+            let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
+            let converged = res.converged;
+            if converged && factored && negative_dir.is_none() {
+                return Ok(());
+            }
+            self.k.apply_dirichlet(fixed, scale);
+            let mut tangent = self.k.clone();
+            report.iterations += 1;
+            factored = true;
+            negative_dir = None;
+            let mut ok = match self.factor.factor(&self.k) {
+                Ok(()) if self.factor.is_positive_definite() => true,
+                Ok(()) => {
+                    negative_dir = self.factor.negative_direction();
+                    false
+                }
+                Err(_) => false,
+            };
+            if converged {
+                match negative_dir.take() {
+                    None if ok => return Ok(()),
+                    Some(d) if escapes_here < self.options.max_escapes => {
+                        escapes_here += 1;
+                        if self.escape(q, &d, fixed, f, res.potential) {
+                            report.escapes += 1;
+                            continue;
+                        }
+                        return Ok(());
+                    }
+                    _ => return Ok(()),
+                }
+            }
+            // Shift the diagonal until the tangent is positive definite.
+            let mut shift = 1e-8;
+            while !ok {
+                if shift > 1e8 {
+                    return Err(SolveError::Singular { vertex: 0 });
+                }
+                tangent.shift_diagonal(fixed, shift, 1e-8 * scale);
+                ok = self.factor.factor(&tangent).is_ok() && self.factor.is_positive_definite();
+                shift *= 10.0;
+                if !ok {
+                    tangent = self.k.clone();
+                }
+            }
+            for i in 0..n3 {
+                step[i] = -r[i];
+            }
+            self.factor.solve_in_place(&mut step);
+            // One step of iterative refinement against the same matrix.
+            tangent.mul_vec(&step, &mut work);
+            for i in 0..n3 {
+                work[i] = if fixed[i] { 0.0 } else { -r[i] - work[i] };
+            }
+            self.factor.solve_in_place(&mut work);
+            for i in 0..n3 {
+                step[i] = if fixed[i] { 0.0 } else { step[i] + work[i] };
+            }
+            // Cap rotations per iteration so that no relative rotation jumps a turn.
+            let max_rot = (0..self.n).map(|v| step[3 * v + 2].abs()).fold(0.0, f64::max);
+            let cap = if self.model == ModelKind::Linear { f64::INFINITY } else { 0.5 };
+            if max_rot > cap {
+                let s = cap / max_rot;
+                step.iter_mut().for_each(|v| *v *= s);
+            }
+            let slope: f64 = r.iter().zip(&step).map(|(a, b)| a * b).sum();
+            let slack = 1e-13 * (res.potential.abs() + energy.abs()) + 1e-300;
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            for _ in 0..40 {
+                for i in 0..n3 {
+                    trial[i] = q[i] + alpha * step[i];
+                }
+                let p = self.potential(&trial, f);
+                if p.is_finite() && p <= res.potential + 1e-4 * alpha * slope + slack {
+                    accepted = true;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if !accepted {
+                // Round-off floor: accept if already nearly converged.
+                let near = (0..n3).all(|i| fixed[i] || r[i].abs() <= 1e-7 * (self.gabs[i] + f[i].abs()) + 1e-10 * self.force_scale);
+                if near {
+                    return Ok(());
+                }
+                return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
+            }
+            q.copy_from_slice(&trial);
+        }
+        let energy = self.assemble(q, false);
+        let res = self.residual(energy, q, f, fixed, &mut r);
+        Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs })
+    }
+
+    /// Leaves a saddle along the direction of negative curvature `d`; returns
+    /// whether the energy went down.
+    fn escape(&self, q: &mut [f64], d: &[f64], fixed: &[bool], f: &[f64], potential: f64) -> bool {
+        let mut d: Vec<f64> = d.iter().enumerate().map(|(i, v)| if fixed[i] { 0.0 } else { *v }).collect();
+        let mut size: f64 = 0.0;
+        for v in 0..self.n {
+            size = size.max(d[3 * v].hypot(d[3 * v + 1]) / self.mean_segment).max(d[3 * v + 2].abs());
+        }
+        if size == 0.0 || !size.is_finite() {
+            return false;
+        }
+        d.iter_mut().for_each(|v| *v *= 0.05 / size);
+        let mut trial = q.to_vec();
+        let mut tau = 1.0;
+        for _ in 0..12 {
+            let mut best: Option<(f64, f64)> = None;
+            for sign in [1.0, -1.0] {
+                for i in 0..q.len() {
+                    trial[i] = q[i] + sign * tau * d[i];
+                }
+                let p = self.potential(&trial, f);
+                if p.is_finite() && p < potential && best.is_none_or(|(bp, _)| p < bp - 1e-15 * bp.abs()) {
+                    best = Some((p, sign));
+                }
+            }
+            if let Some((_, sign)) = best {
+                for i in 0..q.len() {
+                    q[i] += sign * tau * d[i];
+                }
+                return true;
+            }
+            tau *= 2.0;
+        }
+        false
+    }
+
+    /// Applies the change of loads from `f0` to `f1`: load control in
+    /// adaptive increments, falling back to arc-length continuation.
+    fn load_stage(
+        &mut self,
+        q: &mut Vec<f64>,
+        fixed: &[bool],
+        f0: &[f64],
+        f1: &[f64],
+        report: &mut Report,
+    ) -> Result<(), SolveError> {
+        let mut lambda = 0.0f64;
+        let mut dl = 1.0f64;
+        let loads = |l: f64| -> Vec<f64> { f0.iter().zip(f1).map(|(a, b)| a + l * (b - a)).collect() };
+        while lambda < 1.0 {
+            if report.substeps >= self.options.max_substeps {
+                return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
+            }
+            if dl < 1e-3 {
+                report.arc_length = true;
+                return self.arc_length(q, fixed, f0, f1, lambda, report);
+            }
+            let next = (lambda + dl).min(1.0);
+            let mut trial = q.clone();
+            report.substeps += 1;
+            let fl = loads(next);
+            match self.newton(&mut trial, fixed, &fl, report) {
+                Ok(()) if self.model == ModelKind::Linear || self.max_relative_rotation_change(q, &trial) <= 1.5 => {
+                    *q = trial;
+                    lambda = next;
+                    dl *= 2.0;
+                }
+                _ => dl *= 0.5,
+            }
+        }
+        Ok(())
+    }
+
+    /// Crisfield's (1981) cylindrical arc-length method from load factor
+    /// `lambda0` to 1, passing limit points; finishes with load control at 1.
+    fn arc_length(
+        &mut self,
+        q: &mut Vec<f64>,
+        fixed: &[bool],
+        f0: &[f64],
+        f1: &[f64],
+        lambda0: f64,
+        report: &mut Report,
+    ) -> Result<(), SolveError> {
+        let n3 = q.len();
+        let fhat: Vec<f64> = (0..n3).map(|i| if fixed[i] { 0.0 } else { f1[i] - f0[i] }).collect();
+        let loads = |l: f64| -> Vec<f64> { f0.iter().zip(f1).map(|(a, b)| a + l * (b - a)).collect() };
+        let mut lambda = lambda0;
+        let mut radius = 0.1 * self.mean_segment * (self.n as f64).sqrt();
+        let mut prev_dir: Option<Vec<f64>> = None;
+        let mut r = vec![0.0; n3];
+        for _ in 0..2000 {
+            report.substeps += 1;
+            if radius < 1e-9 * self.rest_length {
+                break;
+            }
+            // Predictor.
+            let energy = self.assemble(q, true);
+            self.residual(energy, q, &loads(lambda), fixed, &mut r);
+            let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
+            self.k.apply_dirichlet(fixed, scale);
+            if self.factor.factor(&self.k).is_err() {
+                radius *= 0.5;
+                continue;
+            }
+            report.iterations += 1;
+            let mut uf = fhat.clone();
+            self.factor.solve_in_place(&mut uf);
+            let norm = uf.iter().map(|v| v * v).sum::<f64>().sqrt().max(f64::MIN_POSITIVE);
+            let mut sign = 1.0;
+            if let Some(p) = &prev_dir {
+                if p.iter().zip(&uf).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
+                    sign = -1.0;
+                }
+            }
+            let mut dlam = sign * radius / norm;
+            let mut du: Vec<f64> = uf.iter().map(|v| dlam * v).collect();
+            let mut trial: Vec<f64> = (0..n3).map(|i| q[i] + du[i]).collect();
+            let mut ok = false;
+            for _ in 0..self.options.max_iterations {
+                let lam = lambda + dlam;
+                let energy = self.assemble(&trial, true);
+                let res = self.residual(energy, &trial, &loads(lam), fixed, &mut r);
+                if !res.potential.is_finite() {
+                    break;
+                }
+                if res.converged {
+                    ok = true;
+                    break;
+                }
+                let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
+                self.k.apply_dirichlet(fixed, scale);
+                if self.factor.factor(&self.k).is_err() {
+                    break;
+                }
+                report.iterations += 1;
+                let mut ug: Vec<f64> = r.iter().map(|v| -v).collect();
+                self.factor.solve_in_place(&mut ug);
+                let mut uf = fhat.clone();
+                self.factor.solve_in_place(&mut uf);
+                // |du + ug + dl uf|^2 = radius^2
+                let a: f64 = uf.iter().map(|v| v * v).sum();
+                let w: Vec<f64> = (0..n3).map(|i| du[i] + ug[i]).collect();
+                let b: f64 = 2.0 * uf.iter().zip(&w).map(|(x, y)| x * y).sum::<f64>();
+                let c: f64 = w.iter().map(|v| v * v).sum::<f64>() - radius * radius;
+                let disc = b * b - 4.0 * a * c;
+                if disc < 0.0 || a == 0.0 {
+                    break;
+                }
+                let roots = [(-b + disc.sqrt()) / (2.0 * a), (-b - disc.sqrt()) / (2.0 * a)];
+                // The root whose increment keeps the direction of the current one.
+                let pick = roots
+                    .iter()
+                    .copied()
+                    .max_by(|x, y| {
+                        let cx: f64 = (0..n3).map(|i| du[i] * (w[i] + x * uf[i])).sum();
+                        let cy: f64 = (0..n3).map(|i| du[i] * (w[i] + y * uf[i])).sum();
+                        cx.total_cmp(&cy)
+                    })
+                    .unwrap_or(roots[0]);
+                for i in 0..n3 {
+                    du[i] = w[i] + pick * uf[i];
+                    trial[i] = q[i] + du[i];
+                }
+                dlam += pick;
+            }
+            if !ok {
+                radius *= 0.5;
+                continue;
+            }
+            let new_lambda = lambda + dlam;
+            if new_lambda >= 1.0 {
+                // Crossed the target: finish with load control at 1 from the
+                // nearer side.
+                let mut fin = if (1.0 - lambda).abs() < (new_lambda - 1.0).abs() { q.clone() } else { trial.clone() };
+                if self.newton(&mut fin, fixed, f1, report).is_ok() {
+                    *q = fin;
+                    return Ok(());
+                }
+                radius *= 0.5;
+                continue;
+            }
+            prev_dir = Some(du.clone());
+            *q = trial;
+            lambda = new_lambda;
+            radius *= 1.5;
+        }
+        Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN })
+    }
+}
+
+/// Global load vector from a list of loads.
+fn load_vector(n: usize, loads: &[Load]) -> Result<Vec<f64>, ModelError> {
+    let mut f = vec![0.0; 3 * n];
+    for l in loads {
+        if l.vertex >= n {
+            return Err(ModelError::VertexOutOfRange { vertex: l.vertex, count: n, what: "load" });
+        }
+        if !(l.force.x.is_finite() && l.force.y.is_finite() && l.moment.is_finite()) {
+            return Err(ModelError::NonFinite { what: format!("load on vertex {}", l.vertex) });
+        }
+        f[3 * l.vertex] += l.force.x;
+        f[3 * l.vertex + 1] += l.force.y;
+        f[3 * l.vertex + 2] += l.moment;
+    }
+    Ok(f)
+}
+
+/// Convenience: the dof index of `(vertex, dof)` in the global vector.
+pub fn dof_index(vertex: usize, dof: Dof) -> usize {
+    3 * vertex + dof.offset()
+}
