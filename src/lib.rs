@@ -8,3 +8,8 @@
 
 pub mod model;
 pub mod solver;
+
+#[cfg(feature = "app")]
+pub mod scene;
+#[cfg(feature = "app")]
+pub mod cli;

@@ -1,0 +1,10 @@
+//! `flexcurve bench` (not implemented yet).
+
+use super::CliResult;
+
+#[derive(Debug, clap::Args)]
+pub struct Args {}
+
+pub fn run(_args: &Args) -> CliResult {
+    Err(super::fail("`flexcurve bench` is not implemented yet"))
+}
