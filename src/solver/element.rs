@@ -187,8 +187,10 @@ pub fn evaluate(model: ModelKind, rest: &ElementRest, q: &[f64; 6], q0: &[f64; 6
         let mut hess = Mat6::zeros();
         for i in 0..6 {
             grad[i] = (0..3).map(|a| b[a][i] * ur[a]).sum();
-            for j in 0..6 {
-                hess[(i, j)] = (0..3).flat_map(|a| (0..3).map(move |c| (a, c))).map(|(a, c)| b[a][i] * urr[a][c] * b[c][j]).sum();
+            for j in i..6 {
+                let h: f64 = (0..3).flat_map(|a| (0..3).map(move |c| (a, c))).map(|(a, c)| b[a][i] * urr[a][c] * b[c][j]).sum();
+                hess[(i, j)] = h;
+                hess[(j, i)] = h;
             }
         }
         return Evaluation { energy, grad, hess };

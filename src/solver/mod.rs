@@ -144,7 +144,6 @@ pub struct Step<'a> {
 #[derive(Clone, Debug)]
 pub struct Solver {
     model: ModelKind,
-    closed: bool,
     n: usize,
     elements: Vec<ElementRest>,
     pairs: Vec<(usize, usize)>,
@@ -178,7 +177,6 @@ impl Solver {
         let force_scale = elements.iter().map(|e| (e.ka * e.l0).max(e.ks).max(e.kb)).fold(0.0, f64::max);
         Ok(Solver {
             model,
-            closed: curve.is_closed(),
             n,
             mean_segment: rest_length / elements.len() as f64,
             rest_length,
@@ -236,6 +234,51 @@ impl Solver {
     pub fn tangent(&mut self, q: &[f64]) -> BlockTridiag {
         self.assemble(q, true);
         self.k.clone()
+    }
+
+    /// Number of negative eigenvalues of the tangent at `state`, restricted to
+    /// the dofs `constraints` leave free: zero at a stable equilibrium.
+    /// `Err` names a vertex where the restricted tangent is singular (for
+    /// example when a rigid motion is left free).
+    pub fn negative_eigenvalues(&mut self, state: &State, constraints: &Constraints) -> Result<usize, blocks::SingularBlock> {
+        let mut fixed = vec![false; 3 * self.n];
+        for c in constraints.iter() {
+            fixed[3 * c.vertex + c.dof.offset()] = true;
+        }
+        self.assemble(state.as_slice(), true);
+        let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
+        self.k.apply_dirichlet(&fixed, scale);
+        self.factor.factor(&self.k)?;
+        Ok(self.factor.negative)
+    }
+
+    /// Length of the deformed rod, bows of the bent segments included: each
+    /// element's centre line is the cubic deflection of its end rotations
+    /// relative to the chord, integrated numerically (Gauss-Legendre). The
+    /// nonlinear model keeps this length; the co-rotational one keeps only
+    /// the chords, so its rod grows where it bends (the paper's figs. 6, 7).
+    pub fn rod_length(&self, state: &State) -> f64 {
+        let q = state.as_slice();
+        // 5-point Gauss-Legendre on [0, 1].
+        const X: [f64; 5] = [0.046910077030668, 0.230765344947158, 0.5, 0.769234655052842, 0.953089922969332];
+        const W: [f64; 5] = [0.118463442528095, 0.239314335249683, 0.284444444444444, 0.239314335249683, 0.118463442528095];
+        let mut total = 0.0;
+        for (e, &(a, b)) in self.elements.iter().zip(&self.pairs) {
+            let qe = Self::element_q(q, a, b);
+            let m = element::modes(self.model, e, &qe, &Self::element_q(&self.rest_q, a, b));
+            let l = m.r1 + e.l0;
+            let (t1, t2) = ((m.r3 - m.r2) / 2.0, (m.r3 + m.r2) / 2.0);
+            // w(x) = l (t1 (x - 2x^2 + x^3) + t2 (x^3 - x^2)), x in [0, 1]: w' in chord units.
+            total += l * X
+                .iter()
+                .zip(W)
+                .map(|(&x, w)| {
+                    let slope = t1 * (1.0 - 4.0 * x + 3.0 * x * x) + t2 * (3.0 * x * x - 2.0 * x);
+                    w * (1.0 + slope * slope).sqrt()
+                })
+                .sum::<f64>();
+        }
+        total
     }
 
     /// Assembles energy, gradient, per-dof force magnitudes and, if asked,

@@ -1,0 +1,38 @@
+//! Helpers shared by the solver tests: deterministic random numbers and
+//! curve builders.
+#![allow(dead_code)]
+
+use flexcurve::model::{Constraints, Curve, Dof, Point};
+
+/// A small deterministic generator (SplitMix64), so tests need no seed file.
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Self {
+        Rng(seed)
+    }
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E3779B97F4A7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58476D1CE4E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D049BB133111EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [lo, hi).
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// A straight open curve of `n` vertices along +x, segments of length `h`.
+pub fn straight(n: usize, h: f64) -> Curve {
+    Curve::new((0..n).map(|i| Point::new(i as f64 * h, 0.0)).collect(), false).unwrap()
+}
+
+/// Clamps vertex `v` at its rest place (x, y and rotation held).
+pub fn clamp(constraints: &mut Constraints, curve: &Curve, v: usize) {
+    let p = curve.points()[v];
+    constraints.set(v, Dof::X, p.x);
+    constraints.set(v, Dof::Y, p.y);
+    constraints.set(v, Dof::Theta, 0.0);
+}
