@@ -1,0 +1,178 @@
+//! Validation against beam theory, each test naming its reference.
+
+mod support;
+
+use flexcurve::model::{Constraints, Load, Material, ModelKind, State, Theory, Vector};
+use flexcurve::solver::{Solver, Step};
+use std::f64::consts::{PI, TAU};
+use support::{clamp, straight};
+
+fn solve_cantilever(n: usize, len: f64, mat: Material, model: ModelKind, load: Load) -> (State, Solver) {
+    let curve = straight(n, len / (n - 1) as f64);
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    let mut solver = Solver::new(&curve, &mat, model).unwrap();
+    let rest = State::rest(&curve);
+    let eq = solver
+        .solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &[load] })
+        .expect("cantilever converges");
+    assert!(eq.report.converged);
+    (eq.state, solver)
+}
+
+/// Cantilever under a tip load P (Timoshenko 1955; Gere & Timoshenko,
+/// Mechanics of Materials, table of cantilever deflections):
+///
+/// ```text
+///  |=============================o  <- P (down)
+///  clamp         L
+///  tip deflection  v = P L^3 / (3 E I)  (+ P L / (G A) with shear, shear coefficient 1)
+///  tip rotation    t = P L^2 / (2 E I)
+/// ```
+/// The natural-mode element reproduces the cubic beam exactly at the nodes,
+/// so the linear model matches to round-off on any mesh; the nonlinear model
+/// matches to first order under a small load.
+#[test]
+fn cantilever_small_tip_load_matches_linear_beam_theory() {
+    let len = 10.0;
+    for theory in [Theory::EulerBernoulli, Theory::Timoshenko] {
+        let mat = Material { e: 1.0, g: 1.0, a: 3.0, i: 1.0, theory };
+        let (ei, ga) = (mat.e * mat.i, mat.g * mat.a);
+        let shear = if theory == Theory::Timoshenko { 1.0 / ga } else { 0.0 };
+        for (model, p, tol) in [(ModelKind::Linear, 0.5, 1e-9), (ModelKind::Nonlinear, 1e-5, 1e-3)] {
+            let n = 11;
+            let load = Load { vertex: n - 1, force: Vector::new(0.0, -p), moment: 0.0 };
+            let (st, _) = solve_cantilever(n, len, mat, model, load);
+            let v_ref = p * len.powi(3) / (3.0 * ei) + p * len * shear;
+            let t_ref = p * len * len / (2.0 * ei);
+            let tip = st.point(n - 1);
+            assert!(((-tip.y) - v_ref).abs() <= tol * v_ref, "{theory:?} {model:?}: deflection {} vs {v_ref}", -tip.y);
+            assert!(((-st.theta(n - 1)) - t_ref).abs() <= tol * t_ref, "{theory:?} {model:?}: rotation");
+            // every vertex on the textbook curve v(x) = P x^2 (3L - x) / (6EI) + P x / (GA)
+            for i in 0..n {
+                let x = i as f64 * len / (n - 1) as f64;
+                let v = p * x * x * (3.0 * len - x) / (6.0 * ei) + p * x * shear;
+                assert!((-st.point(i).y - v).abs() <= tol * v_ref, "{theory:?} {model:?}: vertex {i}");
+            }
+        }
+    }
+}
+
+/// Pure bending (Euler 1744): an end moment M = 2 pi E I / L rolls a straight
+/// cantilever into a full circle of radius L / (2 pi) whose end returns to the
+/// clamp with a rotation of 2 pi.
+#[test]
+fn end_moment_rolls_a_cantilever_into_a_circle() {
+    let len = 10.0;
+    let n = 41;
+    let mat = Material::default();
+    let m = TAU * mat.e * mat.i / len;
+    let load = Load { vertex: n - 1, force: Vector::zeros(), moment: m };
+    let (st, solver) = solve_cantilever(n, len, mat, ModelKind::Nonlinear, load);
+    let radius = len / TAU;
+    let tip = st.point(n - 1);
+    assert!(tip.coords.norm() < 1e-4 * len, "tip ends at {tip}, not at the clamp");
+    assert!((st.theta(n - 1) - TAU).abs() < 1e-6, "tip rotation {}", st.theta(n - 1));
+    for i in 0..n {
+        let r = (st.point(i) - nalgebra::Point2::new(0.0, radius)).norm();
+        assert!((r - radius).abs() < 1e-5 * radius, "vertex {i} at distance {r} from the centre, expected {radius}");
+    }
+    // The rod's length (bows included) is kept by the nonlinear model.
+    assert!((solver.rod_length(&st) - len).abs() < 1e-5 * len);
+
+    // Without the correction the chords keep their length, so the circle
+    // through the vertices is larger by about (2 pi / n)^2 / 24.
+    let (stc, _) = solve_cantilever(n, len, mat, ModelKind::Corotational, load);
+    let rc = (stc.point(n / 2) - nalgebra::Point2::new(0.0, radius)).norm();
+    let h = TAU / (n - 1) as f64;
+    assert!(rc > radius * (1.0 + 0.5 * h * h / 24.0), "corotational circle radius {rc} should exceed {radius}");
+}
+
+/// Large deflection of a cantilever under a dead tip load P (the elastica;
+/// Bisshopping & Drucker 1945), computed here independently by shooting on
+/// the extensible elastica equations with a fourth-order Runge-Kutta scheme:
+///
+/// ```text
+///  theta'' = P (1 + eps) cos(theta) / EI,  eps = -P sin(theta) / EA
+///  x' = (1 + eps) cos(theta),  y' = (1 + eps) sin(theta)
+///  theta(0) = 0, theta'(L) = 0
+/// ```
+/// The error of the discrete tip position falls as the curve is refined.
+#[test]
+fn large_tip_load_matches_the_elastica() {
+    let len = 10.0;
+    let mat = Material::default();
+    let (ei, ea) = (mat.e * mat.i, mat.e * mat.a);
+    let p = 3.0 * ei / (len * len); // P L^2 / EI = 3: tip rotation about 55 degrees
+    let (xr, yr, tr) = elastica_tip(p, len, ei, ea);
+    assert!(tr < -0.8, "reference tip rotation {tr} should be large");
+    let mut errors = Vec::new();
+    for n in [6, 11, 21, 41] {
+        let load = Load { vertex: n - 1, force: Vector::new(0.0, -p), moment: 0.0 };
+        let (st, _) = solve_cantilever(n, len, mat, ModelKind::Nonlinear, load);
+        let tip = st.point(n - 1);
+        let err = ((tip.x - xr).powi(2) + (tip.y - yr).powi(2)).sqrt();
+        assert!((st.theta(n - 1) - tr).abs() < 0.05, "tip rotation {} vs {tr}", st.theta(n - 1));
+        errors.push(err);
+    }
+    eprintln!("elastica tip ({xr}, {yr}, {tr}); errors {errors:?}");
+    for w in errors.windows(2) {
+        assert!(w[1] < 0.6 * w[0], "error must fall with refinement: {errors:?}");
+    }
+    assert!(errors[3] < 2e-3 * len, "finest error {errors:?}");
+}
+
+/// Tip of the extensible elastica by shooting on theta'(0).
+fn elastica_tip(p: f64, len: f64, ei: f64, ea: f64) -> (f64, f64, f64) {
+    let integrate = |k0: f64| -> [f64; 4] {
+        let steps = 4000;
+        let h = len / steps as f64;
+        let f = |s: [f64; 4]| -> [f64; 4] {
+            let eps = -p * s[0].sin() / ea;
+            [s[1], p * (1.0 + eps) * s[0].cos() / ei, (1.0 + eps) * s[0].cos(), (1.0 + eps) * s[0].sin()]
+        };
+        let mut y = [0.0, k0, 0.0, 0.0];
+        for _ in 0..steps {
+            let k1 = f(y);
+            let k2 = f(std::array::from_fn(|i| y[i] + 0.5 * h * k1[i]));
+            let k3 = f(std::array::from_fn(|i| y[i] + 0.5 * h * k2[i]));
+            let k4 = f(std::array::from_fn(|i| y[i] + h * k3[i]));
+            y = std::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+        }
+        y
+    };
+    // secant iteration on the free-end condition theta'(L) = 0
+    let (mut a, mut b) = (-p * len / ei, -0.5 * p * len / ei);
+    let (mut fa, mut fb) = (integrate(a)[1], integrate(b)[1]);
+    for _ in 0..60 {
+        if fb.abs() < 1e-13 {
+            break;
+        }
+        let c = b - fb * (b - a) / (fb - fa);
+        a = b;
+        fa = fb;
+        b = c;
+        fb = integrate(b)[1];
+    }
+    let y = integrate(b);
+    (y[2], y[3], y[0])
+}
+
+/// Pi is not a free parameter: a quarter-turn end rotation prescribed on a
+/// cantilever gives a quarter circle (constant curvature under a pure moment).
+#[test]
+fn prescribed_end_rotation_bends_into_an_arc() {
+    let len = 8.0;
+    let n = 33;
+    let curve = straight(n, len / (n - 1) as f64);
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    cons.set(n - 1, flexcurve::model::Dof::Theta, PI / 2.0);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let rest = State::rest(&curve);
+    let eq = solver.solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &[] }).unwrap();
+    let r = len / (PI / 2.0);
+    let tip = eq.state.point(n - 1);
+    assert!((tip.x - r).abs() < 1e-4 * len && (tip.y - r).abs() < 1e-4 * len, "tip {tip} should be at ({r}, {r})");
+    assert_eq!(eq.state.theta(n - 1), PI / 2.0, "prescribed rotation holds exactly");
+}
