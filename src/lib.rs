@@ -13,3 +13,5 @@ pub mod solver;
 pub mod scene;
 #[cfg(feature = "app")]
 pub mod cli;
+#[cfg(feature = "app")]
+pub mod playback;
