@@ -8,6 +8,8 @@
 
 pub mod model;
 pub mod solver;
+/// Image warping along the curve (headless; PNG files with `app`).
+pub mod warp;
 
 #[cfg(feature = "app")]
 pub mod scene;
@@ -15,3 +17,5 @@ pub mod scene;
 pub mod cli;
 #[cfg(feature = "app")]
 pub mod playback;
+#[cfg(feature = "app")]
+pub mod app;

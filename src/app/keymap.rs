@@ -1,0 +1,111 @@
+//! Keys and mouse events to actions. The normal-mode bindings come from the
+//! [`COMMANDS`](super::commands::COMMANDS) table; digits build a vim-style
+//! count that is handed over beside the action (`10l` = `MoveRight`, 10).
+
+use std::collections::HashMap;
+
+use crossterm::event::{Event, KeyCode, KeyEvent, KeyModifiers, MouseButton, MouseEventKind};
+
+use super::Mode;
+use super::action::Action;
+use super::commands::{COMMANDS, Key, parse_key};
+
+/// The largest count: `99999999l` is clamped to this, so a typo cannot ask
+/// for hours of work.
+pub const MAX_COUNT: usize = 9999;
+
+#[derive(Clone, Debug)]
+pub struct Keymap {
+    bindings: HashMap<Key, Action>,
+    /// The count typed so far, if any.
+    pub count: Option<usize>,
+}
+
+impl Default for Keymap {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Keymap {
+    /// The default bindings of [`COMMANDS`].
+    pub fn new() -> Keymap {
+        let mut bindings = HashMap::new();
+        for c in COMMANDS {
+            for k in c.keys {
+                let key = parse_key(k).expect("the command table's keys are valid (tested)");
+                bindings.insert(key, c.action);
+            }
+        }
+        Keymap { bindings, count: None }
+    }
+
+    /// The action bound to a key in normal mode.
+    pub fn lookup(&self, key: Key) -> Option<Action> {
+        self.bindings.get(&key).copied()
+    }
+
+    /// Turns one event into at most one action and its count.
+    pub fn map_event(&mut self, mode: &Mode, event: &Event) -> Option<(Action, Option<usize>)> {
+        match event {
+            Event::Key(k) => self.map_key(mode, k),
+            Event::Mouse(m) => {
+                if *mode != Mode::Normal {
+                    return None;
+                }
+                let (col, row) = (m.column, m.row);
+                match m.kind {
+                    MouseEventKind::Down(MouseButton::Left) => Some((Action::MousePress { col, row }, None)),
+                    MouseEventKind::Drag(MouseButton::Left) => Some((Action::MouseDrag { col, row }, None)),
+                    MouseEventKind::Up(MouseButton::Left) => Some((Action::MouseRelease, None)),
+                    MouseEventKind::ScrollUp => Some((Action::ZoomInAt { col, row }, None)),
+                    MouseEventKind::ScrollDown => Some((Action::ZoomOutAt { col, row }, None)),
+                    _ => None,
+                }
+            }
+            _ => None,
+        }
+    }
+
+    fn map_key(&mut self, mode: &Mode, k: &KeyEvent) -> Option<(Action, Option<usize>)> {
+        let key = Key::new(k.code, k.modifiers);
+        match mode {
+            Mode::Normal => {
+                if let (KeyCode::Char(c @ '0'..='9'), true) = (key.code, key.mods.is_empty()) {
+                    let digit = c as usize - '0' as usize;
+                    let next = self.count.unwrap_or(0).saturating_mul(10).saturating_add(digit);
+                    self.count = Some(next.min(MAX_COUNT));
+                    return None;
+                }
+                let count = self.count.take();
+                self.lookup(key).map(|a| (a, count))
+            }
+            Mode::Help { .. } => {
+                self.count = None;
+                match key.code {
+                    KeyCode::Char('j') | KeyCode::Down => Some((Action::HelpScrollDown, None)),
+                    KeyCode::Char('k') | KeyCode::Up => Some((Action::HelpScrollUp, None)),
+                    KeyCode::Char('?') | KeyCode::Char('q') | KeyCode::Esc | KeyCode::Enter => {
+                        Some((Action::Help, None))
+                    }
+                    _ => None,
+                }
+            }
+            Mode::CommandLine(_) => match key.code {
+                KeyCode::Enter => Some((Action::CommandExecute, None)),
+                KeyCode::Esc => Some((Action::Cancel, None)),
+                KeyCode::Backspace => Some((Action::CommandBackspace, None)),
+                KeyCode::Char(c) if !key.mods.contains(KeyModifiers::CONTROL) => {
+                    Some((Action::CommandInsert(c), None))
+                }
+                _ => None,
+            },
+            Mode::ConfirmQuit => match key.code {
+                KeyCode::Char('y') | KeyCode::Char('Y') => Some((Action::ConfirmYes, None)),
+                KeyCode::Char('n') | KeyCode::Char('N') => Some((Action::ConfirmNo, None)),
+                KeyCode::Esc | KeyCode::Char('c') => Some((Action::Cancel, None)),
+                _ => None,
+            },
+        }
+    }
+}

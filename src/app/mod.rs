@@ -1,0 +1,353 @@
+//! The interactive editor: state ([`App`]), [`action`]s, the [`commands`]
+//! table, the [`keymap`], one [`update`] function, the [`view`] and the
+//! [`run`] loop, generic over the ratatui backend so that the terminal, the
+//! tests and key playback share it.
+//!
+//! Data flows one way: events -> keymap -> action -> update -> App -> view.
+//! The view borrows the App and changes nothing; it only remembers the last
+//! canvas area (in a `Cell`) so that a mouse cell can be mapped back to the
+//! world.
+
+pub mod action;
+pub mod commands;
+pub mod keymap;
+pub mod run;
+pub mod transform;
+pub mod update;
+pub mod view;
+
+use std::cell::Cell;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use crossterm::event::Event;
+use ratatui::layout::Rect;
+
+use crate::model::{Constraints, Load, Material, ModelKind, Point, Problem, State, Theory};
+use crate::scene::{Scene, SceneError};
+use crate::solver::{Report, Solver, Step};
+
+pub use action::Action;
+pub use run::{EventSource, ResizeBackend, run};
+pub use transform::{View, Viewport};
+
+/// What the keyboard is doing.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Mode {
+    Normal,
+    /// The help overlay, scrolled by this many lines.
+    Help { scroll: u16 },
+    /// Typing a `:` command.
+    CommandLine(String),
+    /// Quit asked with unsaved changes: save first?
+    ConfirmQuit,
+}
+
+/// A line for the user: information or an error.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Message {
+    pub text: String,
+    pub error: bool,
+}
+
+/// What the last successful solve did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SolveInfo {
+    pub report: Report,
+    pub elapsed: Duration,
+}
+
+/// Everything an undo restores.
+#[derive(Clone, Debug)]
+pub(crate) struct Snapshot {
+    pub constraints: Constraints,
+    pub loads: Vec<Load>,
+    pub model: ModelKind,
+    pub material: Material,
+    pub state: State,
+    pub report: Option<Report>,
+    pub selected: usize,
+    /// What the edit after this snapshot was (for "undone: ...").
+    pub label: String,
+}
+
+/// A mouse drag in progress.
+#[derive(Clone, Debug)]
+pub(crate) struct Drag {
+    pub vertex: usize,
+    pub before: Snapshot,
+    pub moved: bool,
+}
+
+/// The editor's whole state.
+#[derive(Debug)]
+pub struct App {
+    pub(crate) scene: Scene,
+    pub(crate) path: Option<PathBuf>,
+    pub(crate) problem: Problem,
+    pub(crate) state: State,
+    pub(crate) report: Option<Report>,
+    pub(crate) solver: Solver,
+    pub(crate) selected: usize,
+    pub(crate) view: View,
+    pub(crate) mode: Mode,
+    pub(crate) keys: keymap::Keymap,
+    pub(crate) undo: Vec<Snapshot>,
+    pub(crate) redo: Vec<Snapshot>,
+    pub(crate) dirty: bool,
+    pub(crate) message: Option<Message>,
+    pub(crate) last_solve: Option<SolveInfo>,
+    pub(crate) ghost: bool,
+    pub(crate) quit: bool,
+    pub(crate) drag: Option<Drag>,
+    pub(crate) busy: bool,
+    pub(crate) show_timing: bool,
+    pub(crate) monochrome: bool,
+    pub(crate) recording: Option<Vec<Event>>,
+    /// The canvas area of the last draw (for mouse mapping).
+    pub(crate) canvas_area: Cell<Rect>,
+}
+
+/// The built-in scene: a straight open curve of 40 vertices, 10 units long,
+/// clamped at vertex 0 (x, y and rotation fixed).
+pub fn default_scene() -> Scene {
+    let points: Vec<String> = (0..40).map(|i| format!("[{}, 0.0]", f64::from(i) * 10.0 / 39.0)).collect();
+    let text = format!(
+        r#"{{"version": 1, "curve": {{"points": [{}], "closed": false}},
+            "constraints": [{{"vertex": 0, "fix": ["x", "y", "theta"]}}]}}"#,
+        points.join(", ")
+    );
+    Scene::parse(&text).expect("the built-in scene is valid")
+}
+
+impl App {
+    /// Opens a scene: builds the model and solves its constraints and loads
+    /// once so the curve starts at an equilibrium. A failing first solve
+    /// does not refuse the scene: the curve shows its starting state and the
+    /// message says why.
+    pub fn new(scene: Scene, path: Option<PathBuf>) -> Result<App, SceneError> {
+        let loaded = scene.build()?;
+        let problem = loaded.problem;
+        let mut solver = Solver::for_problem(&problem)?;
+        let from_loads: &[Load] = if scene.state.is_some() { &problem.loads } else { &[] };
+        let started = std::time::Instant::now();
+        let first = solver.solve(Step {
+            from: &loaded.state,
+            from_loads,
+            constraints: &problem.constraints,
+            loads: &problem.loads,
+        });
+        let (state, report, message, last_solve) = match first {
+            Ok(eq) => {
+                let info = SolveInfo { report: eq.report.clone(), elapsed: started.elapsed() };
+                (eq.state, Some(eq.report), None, Some(info))
+            }
+            Err(e) => (
+                loaded.state,
+                None,
+                Some(Message { text: format!("the scene's first solve failed: {e}"), error: true }),
+                None,
+            ),
+        };
+        let selected = problem.curve.vertex_count() - 1;
+        let mut app = App {
+            scene,
+            path,
+            problem,
+            state,
+            report,
+            solver,
+            selected,
+            view: View { center: Point::new(0.0, 0.0), half: crate::model::Vector::new(1.0, 1.0) },
+            mode: Mode::Normal,
+            keys: keymap::Keymap::new(),
+            undo: Vec::new(),
+            redo: Vec::new(),
+            dirty: false,
+            message,
+            last_solve,
+            ghost: false,
+            quit: false,
+            drag: None,
+            busy: false,
+            show_timing: false,
+            monochrome: false,
+            recording: None,
+            canvas_area: Cell::new(Rect::default()),
+        };
+        app.view = app.fitted_view();
+        Ok(app)
+    }
+
+    /// Feeds one terminal event through the keymap and the update. Only key
+    /// presses count (releases and repeats are ignored). Every event that
+    /// counted is appended to the recording, if one is on.
+    pub fn handle_event(&mut self, event: &Event) {
+        let counted = match event {
+            Event::Key(k) => k.kind == crossterm::event::KeyEventKind::Press,
+            Event::Mouse(_) | Event::Resize(..) => true,
+            _ => false,
+        };
+        if !counted {
+            return;
+        }
+        if let Some(rec) = &mut self.recording {
+            rec.push(event.clone());
+        }
+        let mapped = self.keys.map_event(&self.mode, event);
+        if let Some((action, count)) = mapped {
+            update::update(self, action, count);
+        }
+    }
+
+    pub fn should_quit(&self) -> bool {
+        self.quit
+    }
+
+    /// The current problem: curve, material, model, constraints and loads.
+    pub fn problem(&self) -> &Problem {
+        &self.problem
+    }
+
+    /// The current equilibrium (or the starting state if the first solve failed).
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The report of the solve that found the current state.
+    pub fn report(&self) -> Option<&Report> {
+        self.report.as_ref()
+    }
+
+    /// The scene the editor was opened on, as it was read.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    pub fn path(&self) -> Option<&std::path::Path> {
+        self.path.as_deref()
+    }
+
+    pub fn selected(&self) -> usize {
+        self.selected
+    }
+
+    pub fn mode(&self) -> &Mode {
+        &self.mode
+    }
+
+    pub fn message(&self) -> Option<&Message> {
+        self.message.as_ref()
+    }
+
+    /// Whether there are edits not saved yet.
+    pub fn is_dirty(&self) -> bool {
+        self.dirty
+    }
+
+    /// Whether a "solving..." frame is being shown.
+    pub fn is_busy(&self) -> bool {
+        self.busy
+    }
+
+    pub fn last_solve(&self) -> Option<&SolveInfo> {
+        self.last_solve.as_ref()
+    }
+
+    /// Number of edits that can be undone / redone.
+    pub fn history_len(&self) -> (usize, usize) {
+        (self.undo.len(), self.redo.len())
+    }
+
+    /// Shows solve times in the status line and draws a "solving..." frame
+    /// before a solve when the last one was slow. Off by default, so that
+    /// tests and playback render deterministically.
+    pub fn set_show_timing(&mut self, on: bool) {
+        self.show_timing = on;
+    }
+
+    /// Draws without colour (NO_COLOR); markers are glyphs anyway.
+    pub fn set_monochrome(&mut self, on: bool) {
+        self.monochrome = on;
+    }
+
+    /// Starts recording every event that [`App::handle_event`] counts.
+    pub fn start_recording(&mut self) {
+        self.recording = Some(Vec::new());
+    }
+
+    /// The events recorded so far (empty when not recording).
+    pub fn recorded_events(&self) -> &[Event] {
+        self.recording.as_deref().unwrap_or(&[])
+    }
+
+    /// The canvas area of the last draw.
+    pub fn canvas_area(&self) -> Rect {
+        self.canvas_area.get()
+    }
+
+    /// The transform of the last drawn canvas with the current view.
+    pub fn viewport(&self) -> Option<Viewport> {
+        Viewport::new(self.canvas_area.get(), &self.view)
+    }
+
+    pub fn view(&self) -> &View {
+        &self.view
+    }
+
+    /// The scene as it stands: the opened scene with the current model,
+    /// theory, constraints and loads, plus `state` and `report` (the
+    /// core's result format). This is what `:w` writes.
+    pub fn result_scene(&self) -> Scene {
+        self.scene.edited(&self.problem, Some(&self.state), self.report.as_ref())
+    }
+
+    /// Would this event start a solve that may take long? (Then the run
+    /// loop shows "solving..." first.)
+    pub fn expects_slow_solve(&self, event: &Event) -> bool {
+        let slow = self.last_solve.as_ref().is_some_and(|s| s.elapsed > Duration::from_millis(80));
+        self.show_timing
+            && slow
+            && self.mode == Mode::Normal
+            && matches!(event, Event::Key(k) if k.kind == crossterm::event::KeyEventKind::Press)
+    }
+
+    pub(crate) fn fitted_view(&self) -> View {
+        let mut lo = self.state.point(0);
+        let mut hi = lo;
+        let mut include = |p: Point| {
+            lo = lo.inf(&p);
+            hi = hi.sup(&p);
+        };
+        for i in 0..self.state.vertex_count() {
+            include(self.state.point(i));
+        }
+        if self.ghost {
+            for p in self.problem.curve.points() {
+                include(*p);
+            }
+        }
+        View::fit(lo, hi, 0.08)
+    }
+
+    pub(crate) fn snapshot(&self, label: &str) -> Snapshot {
+        Snapshot {
+            constraints: self.problem.constraints.clone(),
+            loads: self.problem.loads.clone(),
+            model: self.problem.model,
+            material: self.problem.material,
+            state: self.state.clone(),
+            report: self.report.clone(),
+            selected: self.selected,
+            label: label.to_string(),
+        }
+    }
+
+    pub(crate) fn theory(&self) -> Theory {
+        self.problem.material.theory
+    }
+
+    pub(crate) fn moment_at(&self, v: usize) -> f64 {
+        self.problem.loads.iter().filter(|l| l.vertex == v).map(|l| l.moment).sum()
+    }
+}

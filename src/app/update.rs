@@ -1,0 +1,499 @@
+//! The one function that changes the editor: [`update`] applies an action
+//! (with its count) to the [`App`]. Every edit of the mechanics goes through
+//! [`App::apply_edit`]: it solves from the current equilibrium, and only a
+//! successful solve changes anything (and becomes one undo step); a failed
+//! solve leaves the curve, the pins and the loads as they were and says why.
+
+use std::f64::consts::PI;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use super::action::Action;
+use super::{App, Drag, Message, Mode, SolveInfo};
+use crate::model::{Constraints, Dof, Load, Material, ModelKind, Point, Theory, Vector};
+use crate::solver::{Solver, Step};
+
+/// Rotation of one `r` / `R` press (radians).
+pub const ROTATION_STEP: f64 = PI / 12.0;
+/// Large moves are this many small moves.
+pub const LARGE_STEP: f64 = 8.0;
+/// Zoom factor of one `+` / `-` press.
+pub const ZOOM_STEP: f64 = 1.25;
+/// How far a mouse press may be from a vertex to grab it for a drag, in cells.
+pub const GRAB_CELLS: f64 = 3.0;
+
+/// What an edit changes: the mechanics apart from the curve.
+#[derive(Clone, Debug)]
+pub(crate) struct Edit {
+    pub constraints: Constraints,
+    pub loads: Vec<Load>,
+    pub model: ModelKind,
+    pub material: Material,
+}
+
+/// Applies one action; `count` is the vim count typed before it, if any.
+pub fn update(app: &mut App, action: Action, count: Option<usize>) {
+    app.busy = false;
+    let n = count.unwrap_or(1).max(1) as f64;
+    let vcount = app.problem.curve.vertex_count();
+    if !matches!(action, Action::MouseDrag { .. } | Action::MouseRelease) {
+        app.message = None;
+    }
+    match action {
+        Action::MoveLeft => app.move_selected(-n, 0.0),
+        Action::MoveRight => app.move_selected(n, 0.0),
+        Action::MoveUp => app.move_selected(0.0, n),
+        Action::MoveDown => app.move_selected(0.0, -n),
+        Action::MoveLeftLarge => app.move_selected(-n * LARGE_STEP, 0.0),
+        Action::MoveRightLarge => app.move_selected(n * LARGE_STEP, 0.0),
+        Action::MoveUpLarge => app.move_selected(0.0, n * LARGE_STEP),
+        Action::MoveDownLarge => app.move_selected(0.0, -n * LARGE_STEP),
+        Action::NextVertex => {
+            let step = count.unwrap_or(1) % vcount;
+            app.selected = (app.selected + step) % vcount;
+        }
+        Action::PrevVertex => {
+            let step = count.unwrap_or(1) % vcount;
+            app.selected = (app.selected + vcount - step) % vcount;
+        }
+        Action::FirstVertex => app.selected = 0,
+        Action::LastVertex => match count {
+            None => app.selected = vcount - 1,
+            Some(v) => app.goto_vertex(v),
+        },
+        Action::GotoVertex(v) => app.goto_vertex(v),
+        Action::Undo => {
+            for _ in 0..count.unwrap_or(1) {
+                if !app.undo_once() {
+                    break;
+                }
+            }
+        }
+        Action::Redo => {
+            for _ in 0..count.unwrap_or(1) {
+                if !app.redo_once() {
+                    break;
+                }
+            }
+        }
+        Action::PinPosition => app.toggle_pins(&[Dof::X, Dof::Y], "pin position"),
+        Action::PinRotation => app.toggle_pins(&[Dof::Theta], "pin rotation"),
+        Action::PinX => app.toggle_pins(&[Dof::X], "pin x"),
+        Action::PinY => app.toggle_pins(&[Dof::Y], "pin y"),
+        Action::Clamp => app.toggle_pins(&[Dof::X, Dof::Y, Dof::Theta], "clamp"),
+        Action::Unpin => {
+            let v = app.selected;
+            let mut e = app.current_edit();
+            e.constraints.clear_vertex(v);
+            app.apply_edit(e, &format!("unpin vertex {v}"));
+        }
+        Action::RotateCcw => app.rotate_selected(n * ROTATION_STEP),
+        Action::RotateCw => app.rotate_selected(-n * ROTATION_STEP),
+        Action::MomentCcw => app.add_moment(n * app.moment_step()),
+        Action::MomentCw => app.add_moment(-n * app.moment_step()),
+        Action::ClearMoment => {
+            let v = app.selected;
+            let mut e = app.current_edit();
+            for l in e.loads.iter_mut().filter(|l| l.vertex == v) {
+                l.moment = 0.0;
+            }
+            e.loads.retain(|l| l.moment != 0.0 || l.force != Vector::zeros());
+            app.apply_edit(e, &format!("clear the moment on vertex {v}"));
+        }
+        Action::CycleModel => {
+            let mut e = app.current_edit();
+            let i = ModelKind::ALL.iter().position(|m| *m == e.model).unwrap_or(0);
+            e.model = ModelKind::ALL[(i + 1) % ModelKind::ALL.len()];
+            let label = format!("model {}", e.model.name());
+            app.apply_edit(e, &label);
+        }
+        Action::ToggleTheory => {
+            let mut e = app.current_edit();
+            e.material.theory = match e.material.theory {
+                Theory::EulerBernoulli => Theory::Timoshenko,
+                Theory::Timoshenko => Theory::EulerBernoulli,
+            };
+            let label = format!("theory {}", e.material.theory.name());
+            app.apply_edit(e, &label);
+        }
+        Action::ToggleGhost => app.ghost = !app.ghost,
+        Action::ZoomIn => app.view = app.view.zoomed(ZOOM_STEP.powf(n.min(50.0)), app.view.center),
+        Action::ZoomOut => app.view = app.view.zoomed(ZOOM_STEP.powf(-n.min(50.0)), app.view.center),
+        Action::PanLeft => app.pan(-n, 0.0),
+        Action::PanRight => app.pan(n, 0.0),
+        Action::PanUp => app.pan(0.0, n),
+        Action::PanDown => app.pan(0.0, -n),
+        Action::Fit => app.view = app.fitted_view(),
+        Action::Help => {
+            app.mode = match app.mode {
+                Mode::Help { .. } => Mode::Normal,
+                _ => Mode::Help { scroll: 0 },
+            }
+        }
+        Action::HelpScrollDown => {
+            if let Mode::Help { scroll } = &mut app.mode {
+                *scroll = scroll.saturating_add(1);
+            }
+        }
+        Action::HelpScrollUp => {
+            if let Mode::Help { scroll } = &mut app.mode {
+                *scroll = scroll.saturating_sub(1);
+            }
+        }
+        Action::CommandLine => app.mode = Mode::CommandLine(String::new()),
+        Action::CommandInsert(c) => {
+            if let Mode::CommandLine(s) = &mut app.mode {
+                if s.len() < 4096 {
+                    s.push(c);
+                }
+            }
+        }
+        Action::CommandBackspace => {
+            if let Mode::CommandLine(s) = &mut app.mode {
+                if s.pop().is_none() {
+                    app.mode = Mode::Normal;
+                }
+            }
+        }
+        Action::CommandExecute => {
+            if let Mode::CommandLine(s) = std::mem::replace(&mut app.mode, Mode::Normal) {
+                app.execute_line(s.trim());
+            }
+        }
+        Action::Cancel => {
+            app.mode = Mode::Normal;
+            app.keys.count = None;
+        }
+        Action::ConfirmYes => {
+            app.mode = Mode::Normal;
+            if app.save(None) {
+                app.quit = true;
+            }
+        }
+        Action::ConfirmNo => app.quit = true,
+        Action::Save => {
+            app.save(None);
+        }
+        Action::Quit => {
+            if app.dirty {
+                app.mode = Mode::ConfirmQuit;
+            } else {
+                app.quit = true;
+            }
+        }
+        Action::ForceQuit => app.quit = true,
+        Action::MousePress { col, row } => app.mouse_press(col, row),
+        Action::MouseDrag { col, row } => app.mouse_drag(col, row),
+        Action::MouseRelease => app.mouse_release(),
+        Action::ZoomInAt { col, row } => app.zoom_at(col, row, ZOOM_STEP),
+        Action::ZoomOutAt { col, row } => app.zoom_at(col, row, 1.0 / ZOOM_STEP),
+    }
+}
+
+impl App {
+    pub(crate) fn current_edit(&self) -> Edit {
+        Edit {
+            constraints: self.problem.constraints.clone(),
+            loads: self.problem.loads.clone(),
+            model: self.problem.model,
+            material: self.problem.material,
+        }
+    }
+
+    /// Solves `edit` from the current equilibrium. On success the edit and
+    /// its equilibrium become current and the previous ones one undo step;
+    /// on failure nothing changes and the message says why. Returns whether
+    /// it succeeded.
+    pub(crate) fn apply_edit(&mut self, edit: Edit, label: &str) -> bool {
+        self.apply_edit_inner(edit, label, true)
+    }
+
+    fn apply_edit_inner(&mut self, edit: Edit, label: &str, record_undo: bool) -> bool {
+        let rebuild = edit.model != self.problem.model || edit.material != self.problem.material;
+        let mut fresh = None;
+        if rebuild {
+            match Solver::new(&self.problem.curve, &edit.material, edit.model) {
+                Ok(s) => fresh = Some(s),
+                Err(e) => {
+                    self.fail(format!("{label}: {e}"));
+                    return false;
+                }
+            }
+        }
+        let solver = fresh.as_mut().unwrap_or(&mut self.solver);
+        let started = Instant::now();
+        let result = solver.solve(Step {
+            from: &self.state,
+            from_loads: &self.problem.loads,
+            constraints: &edit.constraints,
+            loads: &edit.loads,
+        });
+        let elapsed = started.elapsed();
+        match result {
+            Ok(eq) => {
+                if record_undo {
+                    let snap = self.snapshot(label);
+                    self.push_undo(snap);
+                }
+                if let Some(s) = fresh {
+                    self.solver = s;
+                }
+                self.problem.constraints = edit.constraints;
+                self.problem.loads = edit.loads;
+                self.problem.model = edit.model;
+                self.problem.material = edit.material;
+                self.state = eq.state;
+                self.last_solve = Some(SolveInfo { report: eq.report.clone(), elapsed });
+                self.report = Some(eq.report);
+                self.dirty = true;
+                true
+            }
+            Err(e) => {
+                self.fail(format!("{label} failed: {e} (the curve is unchanged)"));
+                false
+            }
+        }
+    }
+
+    pub(crate) fn push_undo(&mut self, snap: super::Snapshot) {
+        self.undo.push(snap);
+        self.redo.clear();
+        // Bound the memory of the history: about 24 million numbers of states.
+        let per = 3 * self.state.vertex_count().max(1);
+        let max = (24_000_000 / per).clamp(20, 1000);
+        if self.undo.len() > max {
+            let excess = self.undo.len() - max;
+            self.undo.drain(..excess);
+        }
+    }
+
+    fn restore(&mut self, snap: super::Snapshot) {
+        if snap.model != self.problem.model || snap.material != self.problem.material {
+            if let Ok(s) = Solver::new(&self.problem.curve, &snap.material, snap.model) {
+                self.solver = s;
+            }
+        }
+        self.problem.constraints = snap.constraints;
+        self.problem.loads = snap.loads;
+        self.problem.model = snap.model;
+        self.problem.material = snap.material;
+        self.state = snap.state;
+        self.report = snap.report;
+        self.selected = snap.selected.min(self.problem.curve.vertex_count() - 1);
+        self.dirty = true;
+    }
+
+    fn undo_once(&mut self) -> bool {
+        let Some(snap) = self.undo.pop() else {
+            self.info("nothing to undo");
+            return false;
+        };
+        let label = snap.label.clone();
+        let current = self.snapshot(&label);
+        self.restore(snap);
+        self.redo.push(current);
+        self.info(format!("undone: {label}"));
+        true
+    }
+
+    fn redo_once(&mut self) -> bool {
+        let Some(snap) = self.redo.pop() else {
+            self.info("nothing to redo");
+            return false;
+        };
+        let label = snap.label.clone();
+        let current = self.snapshot(&label);
+        self.restore(snap);
+        self.undo.push(current);
+        self.info(format!("redone: {label}"));
+        true
+    }
+
+    pub(crate) fn fail(&mut self, text: String) {
+        self.message = Some(Message { text, error: true });
+    }
+
+    pub(crate) fn info(&mut self, text: impl Into<String>) {
+        self.message = Some(Message { text: text.into(), error: false });
+    }
+
+    /// World length of one small keyboard step: a cell's width on the last
+    /// drawn canvas, or a 64th of the view before anything was drawn.
+    pub(crate) fn step(&self) -> f64 {
+        match self.viewport() {
+            Some(vp) => vp.cell_width(),
+            None => self.view.half.x.max(self.view.half.y) / 32.0,
+        }
+    }
+
+    /// A moment step: the moment that bends the whole rest curve through
+    /// 1/16 turn, `E I (2 pi / 16) / L`.
+    pub(crate) fn moment_step(&self) -> f64 {
+        let m = &self.problem.material;
+        m.e * m.i * (2.0 * PI / 16.0) / self.problem.curve.length()
+    }
+
+    fn goto_vertex(&mut self, v: usize) {
+        let count = self.problem.curve.vertex_count();
+        if v < count {
+            self.selected = v;
+        } else {
+            self.fail(format!("no vertex {v}: the curve has vertices 0 to {}", count - 1));
+        }
+    }
+
+    fn move_selected(&mut self, cells_x: f64, cells_y: f64) {
+        let step = self.step();
+        let v = self.selected;
+        let p = self.state.point(v);
+        self.move_vertex_to(v, Point::new(p.x + cells_x * step, p.y + cells_y * step), true);
+    }
+
+    fn move_vertex_to(&mut self, v: usize, to: Point, record_undo: bool) -> bool {
+        let mut e = self.current_edit();
+        e.constraints.set(v, Dof::X, to.x);
+        e.constraints.set(v, Dof::Y, to.y);
+        self.apply_edit_inner(e, &format!("move vertex {v}"), record_undo)
+    }
+
+    fn rotate_selected(&mut self, angle: f64) {
+        let v = self.selected;
+        let mut e = self.current_edit();
+        e.constraints.set(v, Dof::Theta, self.state.theta(v) + angle);
+        self.apply_edit(e, &format!("rotate vertex {v}"));
+    }
+
+    fn add_moment(&mut self, moment: f64) {
+        let v = self.selected;
+        let mut e = self.current_edit();
+        match e.loads.iter_mut().find(|l| l.vertex == v) {
+            Some(l) => l.moment += moment,
+            None => e.loads.push(Load { vertex: v, force: Vector::zeros(), moment }),
+        }
+        e.loads.retain(|l| l.moment.abs() > 1e-12 * moment.abs() || l.force != Vector::zeros());
+        self.apply_edit(e, &format!("moment on vertex {v}"));
+    }
+
+    /// Pins the dofs at their current values, or, if they are all pinned
+    /// already, releases them.
+    fn toggle_pins(&mut self, dofs: &[Dof], label: &str) {
+        let v = self.selected;
+        let mut e = self.current_edit();
+        let all = dofs.iter().all(|d| e.constraints.is_set(v, *d));
+        for &d in dofs {
+            if all {
+                e.constraints.remove(v, d);
+            } else if !e.constraints.is_set(v, d) {
+                e.constraints.set(v, d, self.state.dof(v, d));
+            }
+        }
+        let what = if all { "un" } else { "" };
+        self.apply_edit(e, &format!("{what}{label} of vertex {v}"));
+    }
+
+    fn pan(&mut self, x: f64, y: f64) {
+        let d = 0.125 * self.view.half.x.max(self.view.half.y);
+        self.view.center += Vector::new(x * d, y * d);
+    }
+
+    fn zoom_at(&mut self, col: u16, row: u16, factor: f64) {
+        let at = self.viewport().map(|vp| vp.cell_to_world(col, row)).unwrap_or(self.view.center);
+        self.view = self.view.zoomed(factor, at);
+    }
+
+    /// The vertex drawn nearest to a cell, and its distance in cell widths
+    /// (a row counts as two widths, as it looks).
+    fn nearest_vertex(&self, col: u16, row: u16) -> Option<(usize, f64)> {
+        let vp = self.viewport()?;
+        let target = vp.cell_to_world(col, row);
+        let mut best = (0, f64::INFINITY);
+        for i in 0..self.state.vertex_count() {
+            let d = (self.state.point(i) - target).norm_squared();
+            if d < best.1 {
+                best = (i, d);
+            }
+        }
+        Some((best.0, best.1.sqrt() / vp.cell_width()))
+    }
+
+    fn mouse_press(&mut self, col: u16, row: u16) {
+        self.drag = None;
+        let Some(vp) = self.viewport() else { return };
+        let a = vp.area;
+        if col < a.x || row < a.y || col >= a.x + a.width || row >= a.y + a.height {
+            return;
+        }
+        if let Some((v, dist)) = self.nearest_vertex(col, row) {
+            self.selected = v;
+            if dist <= GRAB_CELLS {
+                self.drag = Some(Drag { vertex: v, before: self.snapshot(&format!("drag vertex {v}")), moved: false });
+            }
+        }
+    }
+
+    fn mouse_drag(&mut self, col: u16, row: u16) {
+        let Some(vp) = self.viewport() else { return };
+        let Some(drag) = &self.drag else { return };
+        let v = drag.vertex;
+        let to = vp.cell_to_world(col, row);
+        if self.move_vertex_to(v, to, false) {
+            if let Some(d) = &mut self.drag {
+                d.moved = true;
+            }
+        }
+    }
+
+    fn mouse_release(&mut self) {
+        if let Some(d) = self.drag.take() {
+            if d.moved {
+                self.push_undo(d.before);
+            }
+        }
+    }
+
+    fn execute_line(&mut self, line: &str) {
+        let (cmd, arg) = match line.split_once(char::is_whitespace) {
+            Some((c, a)) => (c, Some(a.trim()).filter(|a| !a.is_empty())),
+            None => (line, None),
+        };
+        match (cmd, arg) {
+            ("", None) => {}
+            ("w", path) => {
+                self.save(path.map(PathBuf::from));
+            }
+            ("wq" | "x", path) => {
+                if self.save(path.map(PathBuf::from)) {
+                    self.quit = true;
+                }
+            }
+            ("q", None) => update(self, Action::Quit, None),
+            ("q!", None) => self.quit = true,
+            _ => match cmd.parse::<usize>() {
+                Ok(v) if arg.is_none() => self.goto_vertex(v),
+                _ => self.fail(format!("unknown command \":{line}\": try :w, :w FILE, :wq, :q, :q! or :N")),
+            },
+        }
+    }
+
+    /// Saves the scene with its state and report, atomically, to `to` (which
+    /// becomes the scene's file) or to the scene's file. Returns whether it
+    /// saved.
+    fn save(&mut self, to: Option<PathBuf>) -> bool {
+        let Some(path) = to.or_else(|| self.path.clone()) else {
+            self.fail("no file name: save with :w FILE".into());
+            return false;
+        };
+        match self.result_scene().save_atomic(&path) {
+            Ok(()) => {
+                self.info(format!("saved {}", path.display()));
+                self.path = Some(path);
+                self.dirty = false;
+                true
+            }
+            Err(e) => {
+                self.fail(format!("not saved: {e}"));
+                false
+            }
+        }
+    }
+}
