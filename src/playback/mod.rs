@@ -1,7 +1,229 @@
-//! Key scripts and headless playback: a script of keys and directives
-//! (see [`script`]) replayed through the editor's own run loop on a
-//! ratatui `TestBackend`.
+//! Key scripts and headless playback.
+//!
+//! A key script (notation in [`script`]) is replayed through the editor's
+//! own run loop ([`crate::app::run`]) on a ratatui `TestBackend`: the same
+//! keymap, update and view as the interactive editor, never a second
+//! implementation of editing. [`run`] returns the named screens
+//! (`@snapshot NAME`), the final screen and the final scene (the core's
+//! result format, with `state` and `report`), ready for insta:
+//!
+//! ```no_run
+//! use flexcurve::{app, playback};
+//! let out = playback::run(app::default_scene(), "5l @snapshot moved\n10k", (80, 24)).unwrap();
+//! for (name, screen) in &out.frames {
+//!     println!("{name}:\n{screen}");
+//! }
+//! println!("{}", playback::rounded_json(&out.final_scene, 6));
+//! ```
+//!
+//! Playback is deterministic: the editor's solve timings are not shown, and
+//! nothing depends on the clock, so the same scene, script and size give the
+//! same frames and the same scene, byte for byte.
 
+pub mod record;
 pub mod script;
 
-pub use script::{Script, ScriptError, Step};
+use std::borrow::Cow;
+use std::cell::RefCell;
+use std::io;
+use std::rc::Rc;
+
+use crossterm::event::Event;
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use ratatui::buffer::Buffer;
+
+use crate::app::{self, App, EventSource};
+use crate::scene::{Scene, SceneError};
+
+pub use script::{Formatter, MAX_SIZE, Pos, Script, ScriptError, Step};
+
+/// At most this many characters of snapshot text in one playback (all
+/// `@snapshot` screens together), so a script cannot exhaust memory.
+pub const MAX_FRAME_TEXT: usize = 64 << 20;
+
+/// What a playback produced.
+#[derive(Clone, Debug)]
+pub struct Playback {
+    /// The `@snapshot` screens, in script order: (name, screen text).
+    pub frames: Vec<(String, String)>,
+    /// The scene after the script: the opened scene with the edited model,
+    /// constraints and loads, plus `state` and `report` (what `:w` writes).
+    pub final_scene: Scene,
+    /// The screen after the last step, as text.
+    pub final_screen: String,
+    /// Whether the script made the editor quit (on its last step).
+    pub quit: bool,
+}
+
+/// Why a playback could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum PlaybackError {
+    #[error("key script: {0}")]
+    Script(#[from] ScriptError),
+    #[error("scene: {0}")]
+    Scene(#[from] SceneError),
+    #[error("terminal size {0}x{1}: each side must be 1 to {MAX_SIZE} cells")]
+    Size(u16, u16),
+    #[error("the editor quit at {at} but the script goes on at {next}: remove the steps after the quit")]
+    QuitEarly { at: Pos, next: Pos },
+    #[error("the snapshots of this script exceed {MAX_FRAME_TEXT} characters of screen text: take fewer or smaller ones")]
+    TooMuchOutput,
+    #[error("editor run loop: {0}")]
+    Io(#[from] io::Error),
+}
+
+/// A key script given as text or already parsed.
+pub trait IntoScript {
+    fn into_script(self) -> Result<Cow<'static, Script>, ScriptError>;
+}
+
+impl IntoScript for &str {
+    fn into_script(self) -> Result<Cow<'static, Script>, ScriptError> {
+        Script::parse(self).map(Cow::Owned)
+    }
+}
+
+impl IntoScript for &String {
+    fn into_script(self) -> Result<Cow<'static, Script>, ScriptError> {
+        self.as_str().into_script()
+    }
+}
+
+impl IntoScript for &Script {
+    fn into_script(self) -> Result<Cow<'static, Script>, ScriptError> {
+        Ok(Cow::Owned(self.clone()))
+    }
+}
+
+impl IntoScript for Script {
+    fn into_script(self) -> Result<Cow<'static, Script>, ScriptError> {
+        Ok(Cow::Owned(self))
+    }
+}
+
+/// The text of a drawn buffer: one line per row, trailing blanks trimmed,
+/// each line ending with `\n`.
+pub fn buffer_text(buf: &Buffer) -> String {
+    let area = buf.area;
+    let mut out = String::with_capacity((area.width as usize + 1) * area.height as usize);
+    for y in area.top()..area.bottom() {
+        let start = out.len();
+        for x in area.left()..area.right() {
+            out.push_str(buf[(x, y)].symbol());
+        }
+        let trimmed = out[start..].trim_end().len();
+        out.truncate(start + trimmed);
+        out.push('\n');
+    }
+    out
+}
+
+/// What the source and the observer share.
+#[derive(Default)]
+struct Shared {
+    /// The screen of the last draw.
+    screen: String,
+    frames: Vec<(String, String)>,
+    frame_text: usize,
+    too_much: bool,
+}
+
+/// Feeds the script's events to the run loop; takes a snapshot of the last
+/// drawn screen at each `@snapshot`.
+struct ScriptSource<'a> {
+    script: &'a Script,
+    next: usize,
+    /// The position of the last event handed out.
+    last: Pos,
+    shared: Rc<RefCell<Shared>>,
+}
+
+impl EventSource for ScriptSource<'_> {
+    fn next_event(&mut self) -> io::Result<Option<Event>> {
+        while let Some(step) = self.script.steps().get(self.next) {
+            let pos = self.script.position(self.next);
+            self.next += 1;
+            match step {
+                Step::Event(e) => {
+                    self.last = pos;
+                    return Ok(Some(e.clone()));
+                }
+                Step::Snapshot(name) => {
+                    let mut s = self.shared.borrow_mut();
+                    s.frame_text += s.screen.len();
+                    if s.frame_text > MAX_FRAME_TEXT {
+                        s.too_much = true;
+                        return Ok(None);
+                    }
+                    let screen = s.screen.clone();
+                    s.frames.push((name.clone(), screen));
+                }
+            }
+        }
+        Ok(None)
+    }
+}
+
+/// Replays a key script on a scene, headless, at a terminal size of
+/// (columns, rows), through the editor's own run loop. The editor is opened
+/// without a file (`:w` alone reports that there is none; `:w FILE` writes
+/// FILE, as in the editor).
+pub fn run(scene: Scene, script: impl IntoScript, size: (u16, u16)) -> Result<Playback, PlaybackError> {
+    let script = script.into_script()?;
+    let (w, h) = size;
+    if !(1..=MAX_SIZE).contains(&w) || !(1..=MAX_SIZE).contains(&h) {
+        return Err(PlaybackError::Size(w, h));
+    }
+    let mut app = App::new(scene, None)?;
+    let mut terminal = Terminal::new(TestBackend::new(w, h)).map_err(io::Error::other)?;
+    let shared = Rc::new(RefCell::new(Shared::default()));
+    let mut source = ScriptSource { script: &script, next: 0, last: Pos::default(), shared: Rc::clone(&shared) };
+    let observer_shared = Rc::clone(&shared);
+    let mut observer = move |_: &App, buf: &Buffer| {
+        observer_shared.borrow_mut().screen = buffer_text(buf);
+    };
+    app::run(&mut terminal, &mut app, &mut source, &mut observer)?;
+    let quit = app.should_quit();
+    if quit && source.next < script.len() {
+        return Err(PlaybackError::QuitEarly { at: source.last, next: script.position(source.next) });
+    }
+    let shared = std::mem::take(&mut *shared.borrow_mut());
+    if shared.too_much {
+        return Err(PlaybackError::TooMuchOutput);
+    }
+    Ok(Playback { frames: shared.frames, final_scene: app.result_scene(), final_screen: shared.screen, quit })
+}
+
+/// Rounds every float in a JSON value to `decimals` decimal places (and
+/// turns `-0` into `0`), so snapshots of results do not depend on the last
+/// bits of floating point, which vary across platforms and compilers.
+/// Integers are left as they are.
+pub fn round_floats(value: &mut serde_json::Value, decimals: u32) {
+    use serde_json::Value;
+    match value {
+        Value::Number(n) if n.is_f64() => {
+            let x = n.as_f64().unwrap_or(0.0);
+            let scale = 10f64.powi(decimals as i32);
+            let mut r = (x * scale).round() / scale;
+            if r == 0.0 {
+                r = 0.0;
+            }
+            if let Some(m) = serde_json::Number::from_f64(r) {
+                *n = m;
+            }
+        }
+        Value::Array(a) => a.iter_mut().for_each(|v| round_floats(v, decimals)),
+        Value::Object(o) => o.values_mut().for_each(|v| round_floats(v, decimals)),
+        _ => {}
+    }
+}
+
+/// A scene as pretty JSON with its floats rounded (see [`round_floats`]).
+pub fn rounded_json(scene: &Scene, decimals: u32) -> String {
+    let mut v: serde_json::Value = serde_json::from_str(&scene.to_json()).expect("a scene's JSON reads back");
+    round_floats(&mut v, decimals);
+    let mut s = serde_json::to_string_pretty(&v).expect("a JSON value serialises");
+    s.push('\n');
+    s
+}

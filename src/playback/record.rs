@@ -1,0 +1,98 @@
+//! Recording a session as a key script (`flexcurve --record FILE.keys`).
+//!
+//! [`Recorder`] wraps the editor's event source: every event the editor
+//! reads goes through it and, if the editor counts it (key presses, mouse
+//! events, resizes: the same rule as [`crate::app::App::handle_event`]),
+//! is written in the notation of [`super::script`] and flushed at once, so a
+//! session that ends badly still leaves its keys behind. The script starts
+//! with `@resize COLS ROWS` (the terminal's size when recording began), so
+//! that replaying it on the same scene with `flexcurve play` goes through the
+//! same layouts and mouse mappings and reaches the same final state.
+
+use std::io::{self, Write};
+use std::path::Path;
+
+use crossterm::event::{Event, KeyEventKind};
+
+use super::script::{Formatter, Step};
+use crate::app::EventSource;
+
+/// Whether the editor acts on this event (and so whether it is recorded):
+/// key presses, mouse events and resizes; not key releases or repeats,
+/// focus changes or pastes.
+pub fn counts(event: &Event) -> bool {
+    match event {
+        Event::Key(k) => k.kind == KeyEventKind::Press,
+        Event::Mouse(_) | Event::Resize(..) => true,
+        Event::FocusGained | Event::FocusLost | Event::Paste(_) => false,
+    }
+}
+
+/// An event source that writes what it passes on.
+pub struct Recorder<'a, W: Write> {
+    inner: &'a mut dyn EventSource,
+    out: W,
+    formatter: Formatter,
+    /// The first write error; recording stops there, editing goes on.
+    error: Option<io::Error>,
+}
+
+impl<'a> Recorder<'a, io::BufWriter<std::fs::File>> {
+    /// Creates (or truncates) the file and writes the script's header.
+    pub fn create(path: &Path, inner: &'a mut dyn EventSource, size: (u16, u16), scene: &str) -> io::Result<Self> {
+        let file = std::fs::File::create(path)
+            .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
+        Recorder::new(io::BufWriter::new(file), inner, size, scene)
+    }
+}
+
+impl<'a, W: Write> Recorder<'a, W> {
+    /// Writes the header (a comment naming the scene, and the terminal size
+    /// as `@resize`) to `out`; then records every event read through it.
+    pub fn new(out: W, inner: &'a mut dyn EventSource, size: (u16, u16), scene: &str) -> io::Result<Self> {
+        let mut r = Recorder { inner, out, formatter: Formatter::new(), error: None };
+        let mut text = String::new();
+        r.formatter.comment(
+            &format!("flexcurve key script recorded on {scene}\nreplay: flexcurve play SCENE.json THIS.keys"),
+            &mut text,
+        );
+        r.formatter.push(&Step::Event(Event::Resize(size.0, size.1)), &mut text);
+        r.out.write_all(text.as_bytes())?;
+        r.out.flush()?;
+        Ok(r)
+    }
+
+    fn write(&mut self, text: &str) {
+        if self.error.is_none()
+            && let Err(e) = self.out.write_all(text.as_bytes()).and_then(|()| self.out.flush())
+        {
+            self.error = Some(e);
+        }
+    }
+
+    /// Ends the last line and flushes; returns the first write error, if
+    /// any happened while recording, and the writer.
+    pub fn finish(mut self) -> io::Result<W> {
+        let mut text = String::new();
+        self.formatter.finish(&mut text);
+        self.write(&text);
+        match self.error.take() {
+            Some(e) => Err(e),
+            None => Ok(self.out),
+        }
+    }
+}
+
+impl<W: Write> EventSource for Recorder<'_, W> {
+    fn next_event(&mut self) -> io::Result<Option<Event>> {
+        let event = self.inner.next_event()?;
+        if let Some(e) = &event
+            && counts(e)
+        {
+            let mut text = String::new();
+            self.formatter.push(&Step::Event(e.clone()), &mut text);
+            self.write(&text);
+        }
+        Ok(event)
+    }
+}

@@ -1,0 +1,184 @@
+//! Headless playback through the editor's own run loop: bounds, errors,
+//! determinism, and recording -> replay reproducing the final state.
+
+use crossterm::event::{
+    Event, KeyCode, KeyEvent, KeyEventKind, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
+};
+use flexcurve::app::{self, App, EventSource};
+use flexcurve::playback::record::Recorder;
+use flexcurve::playback::{self, PlaybackError, Pos};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+
+fn scene() -> flexcurve::scene::Scene {
+    app::default_scene()
+}
+
+fn state_json(out: &playback::Playback) -> String {
+    out.final_scene.to_json()
+}
+
+#[test]
+fn an_empty_script_leaves_the_opened_equilibrium() {
+    let out = playback::run(scene(), "", (80, 24)).unwrap();
+    let opened = App::new(scene(), None).unwrap();
+    assert_eq!(state_json(&out), opened.result_scene().to_json());
+    assert!(out.frames.is_empty());
+    assert!(!out.quit);
+}
+
+#[test]
+fn keys_go_through_the_editor_keymap_and_update() {
+    let out = playback::run(scene(), "3k", (80, 24)).unwrap();
+    let before = App::new(scene(), None).unwrap().result_scene();
+    let (a, b) = (before.state.unwrap(), out.final_scene.state.clone().unwrap());
+    let last = a.points.len() - 1;
+    assert!(b.points[last][1] > a.points[last][1] + 1e-9, "3k moves the selected (last) vertex up: {:?}", b.points[last]);
+    // And the prescribed position is a constraint of the result.
+    assert!(!out.final_scene.constraints.is_empty());
+}
+
+#[test]
+fn giant_counts_are_clamped_by_the_keymap_and_do_not_hang() {
+    assert_eq!(app::keymap::MAX_COUNT, 9999);
+    let capped = playback::run(scene(), "9999k", (80, 24)).unwrap();
+    let giant = playback::run(scene(), "99999999999999999999k", (80, 24)).unwrap();
+    assert_eq!(state_json(&giant), state_json(&capped));
+    // The cap is where the count stops growing: one less is a different move.
+    let below = playback::run(scene(), "9998k", (80, 24)).unwrap();
+    assert_ne!(state_json(&below), state_json(&capped), "9998k and 9999k must differ for the cap test to mean anything");
+}
+
+#[test]
+fn giant_scripts_are_rejected_before_anything_runs() {
+    let text = "j".repeat(playback::script::MAX_STEPS + 1);
+    match playback::run(scene(), text.as_str(), (80, 24)) {
+        Err(PlaybackError::Script(e)) => assert!(e.message.contains("too long"), "{e}"),
+        other => panic!("expected a script error, got {other:?}"),
+    }
+}
+
+#[test]
+fn script_errors_name_line_and_column() {
+    let err = playback::run(scene(), "jj\nk<Nope>", (80, 24)).unwrap_err();
+    let text = err.to_string();
+    assert!(text.contains("line 2, column 2") && text.contains("<Nope>"), "{text}");
+}
+
+#[test]
+fn bad_sizes_are_refused() {
+    for size in [(0, 24), (80, 0), (1001, 24)] {
+        assert!(matches!(playback::run(scene(), "", size), Err(PlaybackError::Size(..))), "{size:?}");
+    }
+}
+
+#[test]
+fn tiny_and_resized_terminals_play_without_panicking() {
+    for size in [(1, 1), (20, 5)] {
+        playback::run(scene(), "jjk@resize 1 1\nl@resize 3 2\nl", size).unwrap();
+    }
+}
+
+#[test]
+fn steps_after_a_quit_are_an_error_not_silently_dropped() {
+    match playback::run(scene(), "q\njj", (80, 24)) {
+        Err(PlaybackError::QuitEarly { at, next }) => {
+            assert_eq!(at, Pos { line: 1, column: 1 });
+            assert_eq!(next, Pos { line: 2, column: 1 });
+        }
+        other => panic!("expected QuitEarly, got {other:?}"),
+    }
+    let out = playback::run(scene(), "jq", (80, 24)).unwrap_or_else(|e| panic!("{e}"));
+    assert!(!out.quit, "unsaved changes: q asks first");
+    let out = playback::run(scene(), ":q!<CR>", (80, 24)).unwrap();
+    assert!(out.quit);
+}
+
+#[test]
+fn snapshots_are_taken_in_order_with_their_names() {
+    let out = playback::run(scene(), "@snapshot start\nk\n@snapshot after-k\n?\n@snapshot help", (80, 24)).unwrap();
+    let names: Vec<&str> = out.frames.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["start", "after-k", "help"]);
+    for (_, screen) in &out.frames {
+        assert_eq!(screen.lines().count(), 24);
+    }
+    assert_eq!(out.final_screen, out.frames[2].1, "nothing happens after the last snapshot");
+}
+
+#[test]
+fn playback_is_deterministic() {
+    let script = "5l 3k <Tab> p 2j r m @snapshot a\n s b 10h @mouse down 40 12\n@mouse drag 45 8\n@mouse up 45 8\n@snapshot b";
+    let a = playback::run(scene(), script, (80, 24)).unwrap();
+    let b = playback::run(scene(), script, (80, 24)).unwrap();
+    assert_eq!(a.frames, b.frames);
+    assert_eq!(a.final_screen, b.final_screen);
+    assert_eq!(state_json(&a), state_json(&b));
+}
+
+#[test]
+fn rounding_floats_for_snapshots() {
+    let mut v: serde_json::Value = serde_json::from_str(r#"{"a": [1.23456789, -0.0000001, 3], "b": {"c": 2.5e-13}}"#).unwrap();
+    playback::round_floats(&mut v, 6);
+    assert_eq!(v.to_string(), r#"{"a":[1.234568,0.0,3],"b":{"c":0.0}}"#);
+}
+
+/// A synthetic session: what a terminal would send, releases and focus
+/// changes included, with a resize in the middle.
+fn session() -> Vec<Event> {
+    let key = |c: KeyCode, m: KeyModifiers| Event::Key(KeyEvent::new(c, m));
+    let release = |c: KeyCode| Event::Key(KeyEvent::new_with_kind(c, KeyModifiers::NONE, KeyEventKind::Release));
+    let mouse = |kind, column, row| Event::Mouse(MouseEvent { kind, column, row, modifiers: KeyModifiers::NONE });
+    let n = KeyModifiers::NONE;
+    vec![
+        key(KeyCode::Char('1'), n),
+        key(KeyCode::Char('2'), n),
+        key(KeyCode::Char('k'), n),
+        release(KeyCode::Char('k')),
+        Event::FocusLost,
+        key(KeyCode::Char('L'), KeyModifiers::SHIFT),
+        key(KeyCode::BackTab, KeyModifiers::SHIFT),
+        key(KeyCode::Char('p'), n),
+        key(KeyCode::Char('#'), n),
+        key(KeyCode::Char('<'), n),
+        Event::FocusGained,
+        Event::Resize(100, 30),
+        key(KeyCode::Char('r'), n),
+        key(KeyCode::Char('u'), n),
+        key(KeyCode::Char('r'), KeyModifiers::CONTROL),
+        mouse(MouseEventKind::Down(MouseButton::Left), 50, 15),
+        mouse(MouseEventKind::Drag(MouseButton::Left), 55, 10),
+        mouse(MouseEventKind::Drag(MouseButton::Left), 58, 8),
+        mouse(MouseEventKind::Up(MouseButton::Left), 58, 8),
+        mouse(MouseEventKind::ScrollUp, 40, 12),
+        key(KeyCode::Char(':'), n),
+        key(KeyCode::Char('3'), n),
+        key(KeyCode::Enter, n),
+        key(KeyCode::Char('m'), n),
+        key(KeyCode::Char('s'), n),
+        key(KeyCode::Char('j'), n),
+        Event::Paste("ignored".into()),
+    ]
+}
+
+#[test]
+fn a_recorded_session_replays_to_the_same_final_state() {
+    let size = (90, 26);
+    // The session, recorded on its way into the editor's run loop.
+    let mut app = App::new(scene(), None).unwrap();
+    let mut terminal = Terminal::new(TestBackend::new(size.0, size.1)).unwrap();
+    let mut events = session().into_iter();
+    let mut recorder = Recorder::new(Vec::new(), &mut events as &mut dyn EventSource, size, "the default scene").unwrap();
+    app::run(&mut terminal, &mut app, &mut recorder, &mut |_, _| {}).unwrap();
+    let text = String::from_utf8(recorder.finish().unwrap()).unwrap();
+    let live = app.result_scene().to_json();
+    assert!(text.starts_with("# flexcurve key script"), "{text}");
+    assert!(text.contains("@resize 90 26\n12kL<S-Tab>p<Hash><lt>\n@resize 100 30\n"), "{text}");
+    assert!(!text.contains("ignored"), "pastes are not recorded:\n{text}");
+
+    // Replayed from its text, starting at another size: the recorded
+    // @resize puts it back.
+    let replay = playback::run(scene(), text.as_str(), (80, 24)).unwrap();
+    assert_eq!(replay.final_scene.to_json(), live, "script:\n{text}");
+    // And the session did change the curve (so the comparison means something).
+    assert_ne!(live, App::new(scene(), None).unwrap().result_scene().to_json());
+}
