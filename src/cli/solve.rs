@@ -18,11 +18,15 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> CliResult {
-    let scene = Scene::load(&args.scene)?;
-    let loaded = scene.build()?;
+    let (scene, loaded) = Scene::open(&args.scene)
+        .map_err(|e| super::fail(format!("{}: {e}", args.scene.display())))?;
     let problem = &loaded.problem;
     let mut solver = Solver::for_problem(problem)?;
-    let start_loads = if scene.state.is_some() { problem.loads.as_slice() } else { &[] };
+    let start_loads = if scene.state.is_some() {
+        problem.loads.as_slice()
+    } else {
+        &[]
+    };
     let eq = solver.solve(Step {
         from: &loaded.state,
         from_loads: start_loads,

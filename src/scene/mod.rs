@@ -6,32 +6,124 @@
 //! `version`, `curve.points`, `curve.closed`, `material.{E,G,A,I,theory}`,
 //! `model`, `constraints[].{vertex,fix,position,theta}`,
 //! `loads[].{vertex,force,moment}`, and in results `state.{points,theta}` and
-//! `report.{converged,iterations,residual}`.
+//! `report.{converged,iterations,residual}`. Beside them this module adds
+//! curves given by a shape and a vertex count ([`shape`]) and single-axis
+//! prescriptions (`constraints[].x`, `constraints[].y`).
+//!
+//! Conventions: lengths in the scene's own units, angles in radians,
+//! counter-clockwise positive, y up.
+//!
+//! Unknown fields: at the top level they are kept (in [`Scene::extra`]) and
+//! written back on save, so tools can store their own data there. Inside the
+//! objects the program interprets (`curve`, `material`, `constraints[]`,
+//! `loads[]`, `state`) an unknown field is refused with its line and column:
+//! a misspelt `"postion"` must not silently drop a constraint. `report` is
+//! output only and keeps unknown fields.
+
+pub mod format;
+pub mod locate;
+pub mod shape;
 
 use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value};
 
-use crate::model::{Constraints, Curve, Dof, Load, Material, ModelError, ModelKind, Point, Problem, State, Theory, Vector};
+pub use locate::{JsonPath, locate};
+pub use shape::{ShapeKind, ShapeParams};
+
+use crate::model::{
+    Constraints, Curve, Dof, Load, Material, ModelError, ModelKind, Point, Problem, State, Theory,
+    Vector,
+};
 use crate::solver::Report;
 
 /// Why a scene could not be read, built or written.
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     #[error("{path}: {source}")]
-    Io { path: String, source: std::io::Error },
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    /// The text is not JSON, or a value has the wrong type.
     #[error("line {line}, column {column}: {message}")]
-    Syntax { line: usize, column: usize, message: String },
+    Syntax {
+        line: usize,
+        column: usize,
+        message: String,
+    },
+    /// A value is well-formed JSON but not acceptable; `path` names it
+    /// (`constraints[1].vertex`) and `position` is its line and column when
+    /// the scene was read from text.
+    #[error("{}", at_message(.position, .path, .message))]
+    At {
+        path: String,
+        position: Option<(usize, usize)>,
+        message: String,
+    },
     #[error("{0}")]
     Invalid(String),
     #[error(transparent)]
     Model(#[from] ModelError),
 }
 
+fn at_message(position: &Option<(usize, usize)>, path: &str, message: &str) -> String {
+    let place = if path.is_empty() {
+        String::new()
+    } else {
+        format!("{path}: ")
+    };
+    match position {
+        Some((l, c)) => format!("line {l}, column {c}: {place}{message}"),
+        None => format!("{place}{message}"),
+    }
+}
+
+impl SceneError {
+    fn at(path: JsonPath, message: impl Into<String>) -> SceneError {
+        SceneError::At {
+            path: path.to_string(),
+            position: None,
+            message: message.into(),
+        }
+    }
+
+    /// Adds the line and column of the offending value in `text` (the text
+    /// the scene was parsed from), when the error names a path.
+    pub fn locate_in(self, text: &str) -> SceneError {
+        match self {
+            SceneError::At {
+                path,
+                position: None,
+                message,
+            } => {
+                let position = locate(text, &JsonPath::parse(&path));
+                SceneError::At {
+                    path,
+                    position,
+                    message,
+                }
+            }
+            e => e,
+        }
+    }
+
+    /// The line and column the error points at, if any.
+    pub fn position(&self) -> Option<(usize, usize)> {
+        match self {
+            SceneError::Syntax { line, column, .. } => Some((*line, *column)),
+            SceneError::At { position, .. } => *position,
+            _ => None,
+        }
+    }
+}
+
 /// The current format version.
 pub const VERSION: u32 = 1;
 
+/// A scene as written in its file. Building it ([`Scene::build`]) validates
+/// it into the model.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Scene {
     pub version: u32,
@@ -48,7 +140,7 @@ pub struct Scene {
     pub state: Option<StateSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub report: Option<ReportSpec>,
-    /// Fields this program does not interpret, kept as written.
+    /// Top-level fields this program does not interpret, kept as written.
     #[serde(flatten)]
     pub extra: Map<String, Value>,
 }
@@ -57,16 +149,159 @@ fn default_model() -> String {
     "nonlinear".into()
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+/// The rest shape: either explicit `points` (and `closed`), or a `shape`
+/// with a vertex count and its parameters (see [`shape`]).
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct CurveSpec {
-    pub points: Vec<[f64; 2]>,
-    #[serde(default)]
-    pub closed: bool,
-    #[serde(flatten)]
-    pub extra: Map<String, Value>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shape: Option<ShapeKind>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub vertices: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub points: Option<Vec<[f64; 2]>>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub closed: Option<bool>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub from: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub to: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub center: Option<[f64; 2]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub radius: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub end: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub length: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub amplitude: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub periods: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub phase: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sides: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tips: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub outer: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub inner: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rotation: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub turns: Option<f64>,
+}
+
+impl CurveSpec {
+    /// A curve given by explicit points.
+    pub fn from_points(points: &[Point], closed: bool) -> Self {
+        CurveSpec {
+            points: Some(points.iter().map(|p| [p.x, p.y]).collect()),
+            closed: Some(closed),
+            ..Default::default()
+        }
+    }
+
+    /// A curve given by a shape; set the shape's parameters on the result.
+    pub fn from_shape(shape: ShapeKind, vertices: usize) -> Self {
+        CurveSpec {
+            shape: Some(shape),
+            vertices: Some(vertices),
+            ..Default::default()
+        }
+    }
+
+    /// The shape parameters as set in this spec.
+    pub fn params(&self) -> ShapeParams {
+        ShapeParams {
+            from: self.from,
+            to: self.to,
+            center: self.center,
+            radius: self.radius,
+            start: self.start,
+            end: self.end,
+            length: self.length,
+            amplitude: self.amplitude,
+            periods: self.periods,
+            phase: self.phase,
+            sides: self.sides,
+            tips: self.tips,
+            outer: self.outer,
+            inner: self.inner,
+            rotation: self.rotation,
+            turns: self.turns,
+        }
+    }
+
+    /// The rest polyline and whether it is closed, sampling the shape if the
+    /// curve is given by one. Errors name the field at fault.
+    pub fn resolve(&self) -> Result<(Vec<Point>, bool), SceneError> {
+        let path = JsonPath::root().key("curve");
+        let params = self.params().present();
+        match (&self.points, self.shape) {
+            (Some(_), Some(_)) => Err(SceneError::at(
+                path.key("shape"),
+                "give either `points` or a `shape` with `vertices`, not both",
+            )),
+            (None, None) => Err(SceneError::at(
+                path,
+                "the curve needs `points` ([[x, y], ...]) or a `shape` (one of line, arc, circle, sine, \
+                 polygon, star, spiral) with `vertices`",
+            )),
+            (Some(points), None) => {
+                if let Some(name) = params.first() {
+                    return Err(SceneError::at(
+                        path.key(name),
+                        format!(
+                            "`{name}` is a shape parameter, but the curve is given by `points`: remove it"
+                        ),
+                    ));
+                }
+                if self.vertices.is_some() {
+                    return Err(SceneError::at(
+                        path.key("vertices"),
+                        "`vertices` goes with a `shape`; with explicit `points` the count is the number of points",
+                    ));
+                }
+                Ok((
+                    points.iter().map(|p| Point::new(p[0], p[1])).collect(),
+                    self.closed.unwrap_or(false),
+                ))
+            }
+            (None, Some(kind)) => {
+                let vertices = self.vertices.ok_or_else(|| {
+                    SceneError::at(
+                        path.key("vertices"),
+                        format!("a {} needs `vertices` (how many)", kind.name()),
+                    )
+                })?;
+                if let Some(c) = self.closed
+                    && c != kind.closed()
+                {
+                    let what = if kind.closed() { "closed" } else { "open" };
+                    return Err(SceneError::at(
+                        path.key("closed"),
+                        format!(
+                            "a {} is always {what}: remove `closed` or set it to {}",
+                            kind.name(),
+                            kind.closed()
+                        ),
+                    ));
+                }
+                let pts = shape::sample(kind, vertices, &self.params())
+                    .map_err(|e| SceneError::at(path.key(e.field), e.message))?;
+                Ok((pts, kind.closed()))
+            }
+        }
+    }
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
     #[serde(rename = "E", default = "one")]
     pub e: f64,
@@ -78,8 +313,6 @@ pub struct MaterialSpec {
     pub i: f64,
     #[serde(default = "default_theory")]
     pub theory: String,
-    #[serde(flatten)]
-    pub extra: Map<String, Value>,
 }
 
 fn one() -> f64 {
@@ -94,11 +327,27 @@ fn default_theory() -> String {
 
 impl Default for MaterialSpec {
     fn default() -> Self {
-        MaterialSpec { e: 1.0, g: 1.0, a: 3.0, i: 1.0, theory: default_theory(), extra: Map::new() }
+        MaterialSpec::from(&Material::default())
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+impl From<&Material> for MaterialSpec {
+    fn from(m: &Material) -> Self {
+        MaterialSpec {
+            e: m.e,
+            g: m.g,
+            a: m.a,
+            i: m.i,
+            theory: m.theory.name().into(),
+        }
+    }
+}
+
+/// Prescriptions on one vertex. `fix` holds the named dofs at their value in
+/// the starting state (the scene's `state` if present, else the rest shape);
+/// `position`, `x`, `y` and `theta` prescribe values.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct ConstraintSpec {
     pub vertex: usize,
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -106,23 +355,25 @@ pub struct ConstraintSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub position: Option<[f64; 2]>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub x: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub y: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub theta: Option<f64>,
-    #[serde(flatten)]
-    pub extra: Map<String, Value>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct LoadSpec {
     pub vertex: usize,
     #[serde(default)]
     pub force: [f64; 2],
     #[serde(default)]
     pub moment: f64,
-    #[serde(flatten)]
-    pub extra: Map<String, Value>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct StateSpec {
     pub points: Vec<[f64; 2]>,
     pub theta: Vec<f64>,
@@ -147,7 +398,10 @@ pub struct Loaded {
 
 pub fn parse_model(name: &str) -> Result<ModelKind, SceneError> {
     ModelKind::ALL.into_iter().find(|m| m.name() == name).ok_or_else(|| {
-        SceneError::Invalid(format!("unknown model \"{name}\": expected \"nonlinear\", \"corotational\" or \"linear\""))
+        SceneError::at(
+            JsonPath::root().key("model"),
+            format!("unknown model \"{name}\": expected \"nonlinear\", \"corotational\" or \"linear\""),
+        )
     })
 }
 
@@ -155,9 +409,10 @@ pub fn parse_theory(name: &str) -> Result<Theory, SceneError> {
     match name {
         "euler-bernoulli" => Ok(Theory::EulerBernoulli),
         "timoshenko" => Ok(Theory::Timoshenko),
-        _ => Err(SceneError::Invalid(format!(
-            "unknown theory \"{name}\": expected \"euler-bernoulli\" or \"timoshenko\""
-        ))),
+        _ => Err(SceneError::at(
+            JsonPath::root().key("material").key("theory"),
+            format!("unknown theory \"{name}\": expected \"euler-bernoulli\" or \"timoshenko\""),
+        )),
     }
 }
 
@@ -167,35 +422,97 @@ pub fn parse_dof(name: &str) -> Result<Dof, SceneError> {
     })
 }
 
-fn point(p: [f64; 2]) -> Point {
-    Point::new(p[0], p[1])
+/// Turns serde_json's message into one a user can act on: the position goes
+/// to the error's own fields, and number troubles get a hint.
+fn syntax_error(e: serde_json::Error) -> SceneError {
+    let mut message = e.to_string();
+    let suffix = format!(" at line {} column {}", e.line(), e.column());
+    if let Some(stripped) = message.strip_suffix(&suffix) {
+        message = stripped.to_string();
+    }
+    if message.contains("number out of range") {
+        message.push_str(": numbers must be finite, and this one overflows to infinity");
+    } else if message.contains("invalid type: string") && message.contains("expected f64") {
+        message.push_str(": write numbers without quotes (JSON has no NaN or Infinity)");
+    } else if message.contains("invalid type: floating point") && message.contains("usize") {
+        message.push_str(": vertex indices and counts are whole numbers");
+    } else if message.contains("invalid value: integer") && message.contains("usize") {
+        message.push_str(": vertex indices and counts cannot be negative");
+    }
+    SceneError::Syntax {
+        line: e.line(),
+        column: e.column(),
+        message,
+    }
 }
 
 impl Scene {
+    /// A scene of a curve with default material and model, no constraints.
+    pub fn new(curve: CurveSpec) -> Self {
+        Scene {
+            version: VERSION,
+            curve,
+            material: MaterialSpec::default(),
+            model: default_model(),
+            constraints: Vec::new(),
+            loads: Vec::new(),
+            state: None,
+            report: None,
+            extra: Map::new(),
+        }
+    }
+
     /// Parses a scene; syntax and type errors carry the line and column.
     pub fn parse(text: &str) -> Result<Scene, SceneError> {
-        let scene: Scene = serde_json::from_str(text)
-            .map_err(|e| SceneError::Syntax { line: e.line(), column: e.column(), message: e.to_string() })?;
+        let scene: Scene = serde_json::from_str(text).map_err(syntax_error)?;
         if scene.version != VERSION {
-            return Err(SceneError::Invalid(format!(
-                "unsupported scene version {}: this flexcurve reads version {VERSION}",
-                scene.version
-            )));
+            return Err(SceneError::at(
+                JsonPath::root().key("version"),
+                format!(
+                    "unsupported scene version {}: this flexcurve reads version {VERSION}",
+                    scene.version
+                ),
+            )
+            .locate_in(text));
         }
         Ok(scene)
     }
 
-    pub fn load(path: &Path) -> Result<Scene, SceneError> {
-        let text = std::fs::read_to_string(path)
-            .map_err(|source| SceneError::Io { path: path.display().to_string(), source })?;
-        Scene::parse(&text)
+    /// Parses raw bytes, refusing text that is not UTF-8 with the position
+    /// of the first bad byte.
+    pub fn parse_bytes(bytes: &[u8]) -> Result<Scene, SceneError> {
+        Scene::parse(utf8(bytes)?)
     }
 
-    /// Pretty JSON, fields in a fixed order, ending with a newline.
+    /// Parses and builds, every error located in the text.
+    pub fn read(text: &str) -> Result<(Scene, Loaded), SceneError> {
+        let scene = Scene::parse(text)?;
+        let loaded = scene.build().map_err(|e| e.locate_in(text))?;
+        Ok((scene, loaded))
+    }
+
+    pub fn load(path: &Path) -> Result<Scene, SceneError> {
+        let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Scene::parse_bytes(&bytes)
+    }
+
+    /// Reads, parses and builds a scene file, every error located in the text.
+    pub fn open(path: &Path) -> Result<(Scene, Loaded), SceneError> {
+        let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
+            path: path.display().to_string(),
+            source,
+        })?;
+        Scene::read(utf8(&bytes)?)
+    }
+
+    /// Pretty, compact JSON (see [`format`]), fields in a fixed order, ending
+    /// with a newline. The same scene always gives the same bytes.
     pub fn to_json(&self) -> String {
-        let mut s = serde_json::to_string_pretty(self).expect("a scene always serialises");
-        s.push('\n');
-        s
+        let value = serde_json::to_value(self).unwrap_or(Value::Null);
+        format::to_string(&value)
     }
 
     /// Writes the scene atomically: a temporary file beside the target,
@@ -206,51 +523,170 @@ impl Scene {
 
     /// Builds the model: validated curve, material, constraints and loads,
     /// and the starting state. `fix` holds dofs at their starting value.
+    /// Errors name the offending field; [`Scene::read`] adds its position.
     pub fn build(&self) -> Result<Loaded, SceneError> {
-        let points: Vec<Point> = self.curve.points.iter().copied().map(point).collect();
-        let curve = Curve::new(points, self.curve.closed)?;
+        let root = JsonPath::root();
+        let (points, closed) = self.curve.resolve()?;
+        let from_points = self.curve.points.is_some();
+        let curve_path = root.key("curve");
+        let curve = Curve::new(points, closed).map_err(|e| {
+            let at = |i: usize| {
+                if from_points {
+                    curve_path.key("points").index(i)
+                } else {
+                    curve_path.clone()
+                }
+            };
+            match &e {
+                ModelError::TooFewVertices { .. } => SceneError::at(
+                    if from_points {
+                        curve_path.key("points")
+                    } else {
+                        curve_path.key("vertices")
+                    },
+                    e.to_string(),
+                ),
+                ModelError::ZeroLengthSegment { to, .. } => SceneError::at(at(*to), e.to_string()),
+                _ => SceneError::at(curve_path.clone(), e.to_string()),
+            }
+        })?;
+
         let m = &self.material;
-        let material = Material { e: m.e, g: m.g, a: m.a, i: m.i, theory: parse_theory(&m.theory)? };
-        material.validate()?;
+        let mat_path = root.key("material");
+        for (name, value) in [("E", m.e), ("G", m.g), ("A", m.a), ("I", m.i)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SceneError::at(
+                    mat_path.key(name),
+                    format!("material constant {name} must be a positive number, found {value}"),
+                ));
+            }
+        }
+        let material = Material {
+            e: m.e,
+            g: m.g,
+            a: m.a,
+            i: m.i,
+            theory: parse_theory(&m.theory)?,
+        };
         let model = parse_model(&self.model)?;
+        let count = curve.vertex_count();
+
         let state = match &self.state {
             Some(s) => {
-                let pts: Vec<Point> = s.points.iter().copied().map(point).collect();
-                let st = State::from_parts(&pts, &s.theta)?;
-                st.check_fits(&curve)?;
-                st
+                let sp = root.key("state");
+                if s.points.len() != count {
+                    return Err(SceneError::at(
+                        sp.key("points"),
+                        format!(
+                            "the state has {} points but the curve has {count} vertices",
+                            s.points.len()
+                        ),
+                    ));
+                }
+                if s.theta.len() != count {
+                    return Err(SceneError::at(
+                        sp.key("theta"),
+                        format!(
+                            "the state has {} rotations but the curve has {count} vertices",
+                            s.theta.len()
+                        ),
+                    ));
+                }
+                let pts: Vec<Point> = s.points.iter().map(|p| Point::new(p[0], p[1])).collect();
+                State::from_parts(&pts, &s.theta).map_err(|e| SceneError::at(sp, e.to_string()))?
             }
             None => State::rest(&curve),
         };
-        let count = curve.vertex_count();
+
         let mut constraints = Constraints::new();
-        for c in &self.constraints {
+        for (i, c) in self.constraints.iter().enumerate() {
+            let cp = root.key("constraints").index(i);
             if c.vertex >= count {
-                return Err(ModelError::VertexOutOfRange { vertex: c.vertex, count, what: "constraint" }.into());
+                return Err(SceneError::at(
+                    cp.key("vertex"),
+                    ModelError::VertexOutOfRange {
+                        vertex: c.vertex,
+                        count,
+                        what: "constraint",
+                    }
+                    .to_string(),
+                ));
             }
-            for name in c.fix.iter().flatten() {
-                let dof = parse_dof(name)?;
-                constraints.insert(c.vertex, dof, state.dof(c.vertex, dof))?;
+            let mut prescribed: Vec<(Dof, f64)> = Vec::new();
+            for (j, name) in c.fix.iter().flatten().enumerate() {
+                let dof = parse_dof(name)
+                    .map_err(|e| SceneError::at(cp.key("fix").index(j), e.to_string()))?;
+                prescribed.push((dof, state.dof(c.vertex, dof)));
             }
             if let Some(p) = c.position {
-                constraints.insert(c.vertex, Dof::X, p[0])?;
-                constraints.insert(c.vertex, Dof::Y, p[1])?;
+                prescribed.push((Dof::X, p[0]));
+                prescribed.push((Dof::Y, p[1]));
+            }
+            if let Some(x) = c.x {
+                prescribed.push((Dof::X, x));
+            }
+            if let Some(y) = c.y {
+                prescribed.push((Dof::Y, y));
             }
             if let Some(t) = c.theta {
-                constraints.insert(c.vertex, Dof::Theta, t)?;
+                prescribed.push((Dof::Theta, t));
+            }
+            if prescribed.is_empty() {
+                return Err(SceneError::at(
+                    cp,
+                    format!(
+                        "the constraint on vertex {} prescribes nothing: give `fix`, `position`, `x`, `y` or `theta`",
+                        c.vertex
+                    ),
+                ));
+            }
+            for (dof, value) in prescribed {
+                constraints.insert(c.vertex, dof, value).map_err(|e| {
+                    let hint = match e {
+                        ModelError::Contradictory { .. } => {
+                            " (`fix` holds a dof where the starting state has it; a prescribed value must agree, \
+                             or drop one of the two)"
+                        }
+                        _ => "",
+                    };
+                    SceneError::at(cp.clone(), format!("{e}{hint}"))
+                })?;
             }
         }
-        let loads = self
-            .loads
-            .iter()
-            .map(|l| Load { vertex: l.vertex, force: Vector::new(l.force[0], l.force[1]), moment: l.moment })
-            .collect();
-        let problem = Problem { curve, material, model, constraints, loads };
+
+        let mut loads = Vec::with_capacity(self.loads.len());
+        for (i, l) in self.loads.iter().enumerate() {
+            if l.vertex >= count {
+                return Err(SceneError::at(
+                    root.key("loads").index(i).key("vertex"),
+                    ModelError::VertexOutOfRange {
+                        vertex: l.vertex,
+                        count,
+                        what: "load",
+                    }
+                    .to_string(),
+                ));
+            }
+            loads.push(Load {
+                vertex: l.vertex,
+                force: Vector::new(l.force[0], l.force[1]),
+                moment: l.moment,
+            });
+        }
+        let problem = Problem {
+            curve,
+            material,
+            model,
+            constraints,
+            loads,
+        };
         problem.validate()?;
         Ok(Loaded { problem, state })
     }
 
-    /// This scene with an equilibrium and the report of the solve that found it.
+    /// This scene with an equilibrium and the report of the solve that found
+    /// it (a result). The rest shape stays in `curve` as written; reading the
+    /// result back starts from `state`.
     pub fn with_result(&self, state: &State, report: Option<&Report>) -> Scene {
         let mut out = self.clone();
         out.state = Some(StateSpec {
@@ -261,23 +697,122 @@ impl Scene {
             let mut extra = Map::new();
             extra.insert("substeps".into(), r.substeps.into());
             extra.insert("energy".into(), finite_json(r.energy));
-            ReportSpec { converged: r.converged, iterations: r.iterations, residual: r.residual, extra }
+            ReportSpec {
+                converged: r.converged,
+                iterations: r.iterations,
+                residual: r.residual,
+                extra,
+            }
         });
         out
     }
+
+    /// This scene after an edit: material, model, constraints and loads taken
+    /// from `problem` (constraints written as explicit values, so nothing
+    /// depends on the starting state), the equilibrium `state` and its report.
+    /// The curve is kept as written (a shape stays a shape) when it still
+    /// gives `problem.curve`, else it is replaced by explicit points; unknown
+    /// top-level fields are kept.
+    pub fn edited(
+        &self,
+        problem: &Problem,
+        state: Option<&State>,
+        report: Option<&Report>,
+    ) -> Scene {
+        let mut out = self.clone();
+        let same_curve = matches!(self.curve.resolve(), Ok((pts, closed))
+            if closed == problem.curve.is_closed() && pts == problem.curve.points());
+        if !same_curve {
+            out.curve = CurveSpec::from_points(problem.curve.points(), problem.curve.is_closed());
+        }
+        out.material = MaterialSpec::from(&problem.material);
+        out.model = problem.model.name().into();
+        out.constraints = constraint_specs(&problem.constraints);
+        out.loads = problem
+            .loads
+            .iter()
+            .map(|l| LoadSpec {
+                vertex: l.vertex,
+                force: [l.force.x, l.force.y],
+                moment: l.moment,
+            })
+            .collect();
+        match state {
+            Some(s) => out.with_result(s, report),
+            None => {
+                out.state = None;
+                out.report = None;
+                out
+            }
+        }
+    }
+}
+
+/// Constraints as scene entries, one per vertex in vertex order: `position`
+/// when both coordinates are held, else `x` or `y`, and `theta`.
+pub fn constraint_specs(constraints: &Constraints) -> Vec<ConstraintSpec> {
+    let mut out: Vec<ConstraintSpec> = Vec::new();
+    for c in constraints.iter() {
+        if out.last().is_none_or(|s| s.vertex != c.vertex) {
+            out.push(ConstraintSpec {
+                vertex: c.vertex,
+                ..Default::default()
+            });
+        }
+        if let Some(s) = out.last_mut() {
+            match c.dof {
+                Dof::X => s.x = Some(c.value),
+                Dof::Y => s.y = Some(c.value),
+                Dof::Theta => s.theta = Some(c.value),
+            }
+        }
+    }
+    for s in &mut out {
+        if let (Some(x), Some(y)) = (s.x, s.y) {
+            s.position = Some([x, y]);
+            s.x = None;
+            s.y = None;
+        }
+    }
+    out
+}
+
+fn utf8(bytes: &[u8]) -> Result<&str, SceneError> {
+    std::str::from_utf8(bytes).map_err(|e| {
+        let good = &bytes[..e.valid_up_to()];
+        let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
+        let last_line = good.rsplit(|&b| b == b'\n').next().unwrap_or(good);
+        let column = String::from_utf8_lossy(last_line).chars().count() + 1;
+        SceneError::Syntax {
+            line,
+            column,
+            message: "the file is not UTF-8 text".into(),
+        }
+    })
 }
 
 fn finite_json(v: f64) -> Value {
-    serde_json::Number::from_f64(v).map(Value::Number).unwrap_or(Value::Null)
+    serde_json::Number::from_f64(v)
+        .map(Value::Number)
+        .unwrap_or(Value::Null)
 }
 
 /// Writes bytes atomically (temporary file in the same directory, fsync,
 /// rename).
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
     use std::io::Write;
-    let io = |source| SceneError::Io { path: path.display().to_string(), source };
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into());
+    let io = |source| SceneError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "scene".into());
     let tmp = dir.join(format!(".{name}.tmp{}", std::process::id()));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;

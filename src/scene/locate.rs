@@ -1,0 +1,195 @@
+//! Paths into a scene's JSON (`constraints[1].vertex`) and their line and
+//! column in the text, so that a check made after parsing (a vertex index out
+//! of range, a contradictory constraint) points at the place to fix.
+//!
+//! The position is found by walking the text with serde_json's own scanner
+//! (a `DeserializeSeed` that skips everything off the path and stops with an
+//! error at the value), so no second JSON parser is involved.
+
+use std::fmt;
+
+use serde::de::{self, DeserializeSeed, Deserializer, IgnoredAny, MapAccess, SeqAccess, Visitor};
+
+/// One step of a path: a field of an object or an element of an array.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Seg {
+    Key(String),
+    Index(usize),
+}
+
+/// A path from the top of a scene to one value.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct JsonPath(pub Vec<Seg>);
+
+impl JsonPath {
+    pub fn root() -> Self {
+        JsonPath(Vec::new())
+    }
+
+    /// This path extended by a field.
+    pub fn key(&self, k: &str) -> Self {
+        let mut p = self.clone();
+        p.0.push(Seg::Key(k.to_string()));
+        p
+    }
+
+    /// This path extended by an array index.
+    pub fn index(&self, i: usize) -> Self {
+        let mut p = self.clone();
+        p.0.push(Seg::Index(i));
+        p
+    }
+
+    /// Parses the display form back (`constraints[1].vertex`).
+    pub fn parse(s: &str) -> Self {
+        let mut segs = Vec::new();
+        for part in s.split('.').filter(|p| !p.is_empty()) {
+            let mut rest = part;
+            if let Some(b) = rest.find('[') {
+                if b > 0 {
+                    segs.push(Seg::Key(rest[..b].to_string()));
+                }
+                rest = &rest[b..];
+                while let Some(stripped) = rest.strip_prefix('[') {
+                    let end = stripped.find(']').unwrap_or(stripped.len());
+                    if let Ok(i) = stripped[..end].parse() {
+                        segs.push(Seg::Index(i));
+                    }
+                    rest = stripped.get(end + 1..).unwrap_or("");
+                }
+            } else {
+                segs.push(Seg::Key(rest.to_string()));
+            }
+        }
+        JsonPath(segs)
+    }
+}
+
+impl fmt::Display for JsonPath {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, s) in self.0.iter().enumerate() {
+            match s {
+                Seg::Key(k) if i == 0 => write!(f, "{k}")?,
+                Seg::Key(k) => write!(f, ".{k}")?,
+                Seg::Index(n) => write!(f, "[{n}]")?,
+            }
+        }
+        Ok(())
+    }
+}
+
+const FOUND: &str = "\u{0}flexcurve-found";
+
+/// The line and column (both 1-based) where the value at `path` starts in
+/// `text`, or `None` when the text does not parse that far or has no such
+/// value.
+pub fn locate(text: &str, path: &JsonPath) -> Option<(usize, usize)> {
+    let mut de = serde_json::Deserializer::from_str(text);
+    match Locate(&path.0).deserialize(&mut de) {
+        Err(e) if e.to_string().starts_with(FOUND) => {
+            // serde_json reports the last character consumed (the colon or
+            // comma, or the whitespace after it); the value starts just after.
+            let (line, column) = (e.line(), e.column());
+            let line_text = text.lines().nth(line.saturating_sub(1)).unwrap_or("");
+            let mut col = column + 1;
+            let chars: Vec<char> = line_text.chars().collect();
+            while col <= chars.len() && chars[col - 1].is_whitespace() {
+                col += 1;
+            }
+            Some((line, col))
+        }
+        _ => None,
+    }
+}
+
+struct Locate<'a>(&'a [Seg]);
+
+impl<'de> DeserializeSeed<'de> for Locate<'_> {
+    type Value = ();
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        if self.0.is_empty() {
+            return Err(de::Error::custom(FOUND));
+        }
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> Visitor<'de> for Locate<'_> {
+    type Value = ();
+
+    fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str("any JSON value")
+    }
+
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+        let want = match &self.0[0] {
+            Seg::Key(k) => Some(k),
+            Seg::Index(_) => None,
+        };
+        while let Some(k) = map.next_key::<String>()? {
+            if Some(&k) == want {
+                return map.next_value_seed(Locate(&self.0[1..]));
+            }
+            map.next_value::<IgnoredAny>()?;
+        }
+        Ok(())
+    }
+
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+        let want = match &self.0[0] {
+            Seg::Index(i) => Some(*i),
+            Seg::Key(_) => None,
+        };
+        let mut i = 0;
+        loop {
+            if Some(i) == want {
+                return seq.next_element_seed(Locate(&self.0[1..])).map(|_| ());
+            }
+            if seq.next_element::<IgnoredAny>()?.is_none() {
+                return Ok(());
+            }
+            i += 1;
+        }
+    }
+
+    fn visit_bool<E>(self, _: bool) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_i64<E>(self, _: i64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_u64<E>(self, _: u64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_f64<E>(self, _: f64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_str<E>(self, _: &str) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_unit<E>(self) -> Result<(), E> {
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TEXT: &str = "{\n  \"a\": 1,\n  \"constraints\": [\n    { \"vertex\": 0 },\n    {   \"vertex\":   12 }\n  ]\n}";
+
+    #[test]
+    fn finds_values_by_path() {
+        let p = JsonPath::parse("constraints[1].vertex");
+        assert_eq!(p.to_string(), "constraints[1].vertex");
+        assert_eq!(locate(TEXT, &p), Some((5, 21)));
+        assert_eq!(
+            locate(TEXT, &JsonPath::parse("constraints[1]")),
+            Some((5, 5))
+        );
+        assert_eq!(locate(TEXT, &JsonPath::parse("a")), Some((2, 8)));
+        assert_eq!(locate(TEXT, &JsonPath::parse("constraints[7]")), None);
+        assert_eq!(locate(TEXT, &JsonPath::parse("nope")), None);
+        assert_eq!(locate("{ broken", &JsonPath::parse("a")), None);
+    }
+}

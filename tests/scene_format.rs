@@ -1,0 +1,245 @@
+//! The scene format: the core's JSON contract (issue 2), shapes, the
+//! deterministic writer, results read back as scenes, unknown fields.
+
+use flexcurve::model::{Dof, polyline_length};
+use flexcurve::scene::{CurveSpec, Scene, ShapeKind};
+use flexcurve::solver::{Solver, Step};
+
+/// The example of the core's contract, verbatim.
+const CONTRACT: &str = r#"{
+  "version": 1,
+  "curve": { "points": [[0, 0], [1, 0], [2, 0]], "closed": false },
+  "material": { "E": 1, "G": 1, "A": 3, "I": 1, "theory": "euler-bernoulli" },
+  "model": "nonlinear",
+  "constraints": [
+    { "vertex": 0, "fix": ["x", "y", "theta"] },
+    { "vertex": 2, "position": [1.5, 0.8] },
+    { "vertex": 1, "theta": 0.5 }
+  ],
+  "loads": [ { "vertex": 2, "force": [0, -1], "moment": 0 } ]
+}"#;
+
+#[test]
+fn the_contract_example_builds() {
+    let (scene, loaded) = Scene::read(CONTRACT).unwrap();
+    let p = &loaded.problem;
+    assert_eq!(p.curve.vertex_count(), 3);
+    assert!(!p.curve.is_closed());
+    assert_eq!(p.constraints.get(0, Dof::Theta), Some(0.0));
+    assert_eq!(p.constraints.get(2, Dof::X), Some(1.5));
+    assert_eq!(p.constraints.get(2, Dof::Y), Some(0.8));
+    assert_eq!(p.constraints.get(1, Dof::Theta), Some(0.5));
+    assert_eq!(p.loads[0].force.y, -1.0);
+    // Writing keeps the contract's field names and values.
+    let back = Scene::parse(&scene.to_json()).unwrap();
+    assert_eq!(back, scene);
+}
+
+fn shape_scene(json_curve: &str) -> String {
+    format!("{{ \"version\": 1, \"curve\": {json_curve} }}")
+}
+
+#[test]
+fn every_shape_form_builds_with_its_vertex_count_and_closure() {
+    let cases = [
+        (
+            r#"{ "shape": "line", "vertices": 11, "from": [0, 0], "to": [10, 0] }"#,
+            11,
+            false,
+            10.0,
+        ),
+        (
+            r#"{ "shape": "arc", "vertices": 21, "center": [0, 0], "radius": 10, "start": 0, "end": 1.5707963267948966 }"#,
+            21,
+            false,
+            f64::NAN,
+        ),
+        (
+            r#"{ "shape": "circle", "vertices": 40, "center": [0, 0], "radius": 10 }"#,
+            40,
+            true,
+            f64::NAN,
+        ),
+        (
+            r#"{ "shape": "sine", "vertices": 60, "from": [0, 0], "length": 20, "amplitude": 2, "periods": 2 }"#,
+            60,
+            false,
+            f64::NAN,
+        ),
+        (
+            r#"{ "shape": "polygon", "vertices": 24, "sides": 6, "radius": 5 }"#,
+            24,
+            true,
+            30.0,
+        ),
+        (
+            r#"{ "shape": "star", "vertices": 40, "tips": 5, "outer": 10, "inner": 4 }"#,
+            40,
+            true,
+            f64::NAN,
+        ),
+        (
+            r#"{ "shape": "spiral", "vertices": 80, "inner": 1, "outer": 5, "turns": 2 }"#,
+            80,
+            false,
+            f64::NAN,
+        ),
+    ];
+    for (curve, n, closed, length) in cases {
+        let (_, loaded) =
+            Scene::read(&shape_scene(curve)).unwrap_or_else(|e| panic!("{curve}: {e}"));
+        let c = &loaded.problem.curve;
+        assert_eq!(c.vertex_count(), n, "{curve}");
+        assert_eq!(c.is_closed(), closed, "{curve}");
+        if length.is_finite() {
+            // a line's length, a regular hexagon of circumradius 5 (side 5)
+            assert!(
+                (c.length() - length).abs() < 1e-12,
+                "{curve}: {}",
+                c.length()
+            );
+        }
+    }
+    // A circle's polygon perimeter: n chords of 2 r sin(pi / n).
+    let (_, l) = Scene::read(&shape_scene(
+        r#"{ "shape": "circle", "vertices": 40, "radius": 10 }"#,
+    ))
+    .unwrap();
+    let expected = 40.0 * 20.0 * (std::f64::consts::PI / 40.0).sin();
+    assert!((l.problem.curve.length() - expected).abs() < 1e-10);
+}
+
+#[test]
+fn a_shape_is_kept_as_a_shape_when_saved() {
+    let text = shape_scene(r#"{ "shape": "circle", "vertices": 40, "radius": 10 }"#);
+    let scene = Scene::parse(&text).unwrap();
+    let json = scene.to_json();
+    assert!(
+        json.contains(r#""curve": { "shape": "circle", "vertices": 40, "radius": 10.0 }"#),
+        "{json}"
+    );
+    assert!(!json.contains("\"points\""));
+}
+
+#[test]
+fn writing_is_deterministic_compact_and_lossless() {
+    let mut scene = Scene::new(CurveSpec::from_shape(ShapeKind::Sine, 200));
+    scene.curve.length = Some(30.0);
+    scene.curve.amplitude = Some(3.0);
+    let (pts, closed) = scene.curve.resolve().unwrap();
+    let explicit = Scene::new(CurveSpec::from_points(&pts, closed));
+    let a = explicit.to_json();
+    let b = Scene::parse(&a).unwrap().to_json();
+    assert_eq!(a, b, "parse + write is a fixed point");
+    assert_eq!(a, explicit.clone().to_json(), "same scene, same bytes");
+    assert!(
+        a.lines().count() < 120,
+        "200 points fill lines: {} lines",
+        a.lines().count()
+    );
+    assert!(a.lines().all(|l| l.len() <= 100));
+    let back = Scene::parse(&a).unwrap().curve.resolve().unwrap().0;
+    assert_eq!(back, pts, "every coordinate reads back to the same f64");
+}
+
+#[test]
+fn a_result_reads_back_and_continues_from_its_state() {
+    let text = r#"{
+      "version": 1,
+      "curve": { "shape": "line", "vertices": 21, "to": [10, 0] },
+      "constraints": [ { "vertex": 0, "fix": ["x", "y", "theta"] }, { "vertex": 20, "position": [7, 5] } ]
+    }"#;
+    let (scene, loaded) = Scene::read(text).unwrap();
+    let p = &loaded.problem;
+    let mut solver = Solver::for_problem(p).unwrap();
+    let eq = solver
+        .solve(Step {
+            from: &loaded.state,
+            from_loads: &[],
+            constraints: &p.constraints,
+            loads: &p.loads,
+        })
+        .unwrap();
+    let result = scene.with_result(&eq.state, Some(&eq.report));
+    let json = result.to_json();
+    assert!(json.contains("\"state\"") && json.contains("\"report\""));
+    assert!(json.contains("\"converged\": true"));
+
+    // Read back: the starting state is the equilibrium, the rest stays a line.
+    let (again, loaded2) = Scene::read(&json).unwrap();
+    assert_eq!(loaded2.state, eq.state);
+    assert_eq!(loaded2.problem.curve, p.curve);
+    assert_eq!(
+        again.to_json(),
+        json,
+        "a result is written back byte for byte"
+    );
+    // Solving the result again changes nothing and needs no sub-steps.
+    let eq2 = solver
+        .solve(Step {
+            from: &loaded2.state,
+            from_loads: &[],
+            constraints: &loaded2.problem.constraints,
+            loads: &[],
+        })
+        .unwrap();
+    let drift = eq2
+        .state
+        .as_slice()
+        .iter()
+        .zip(eq.state.as_slice())
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(drift < 1e-9, "{drift}");
+
+    // Editing the result: move the end further; `fix` holds vertex 0 where
+    // the state has it, so the clamp stays put.
+    let mut edited = again.clone();
+    edited.constraints[1].position = Some([5.0, 7.0]);
+    let loaded3 = edited.build().unwrap();
+    let eq3 = solver
+        .solve(Step {
+            from: &loaded3.state,
+            from_loads: &[],
+            constraints: &loaded3.problem.constraints,
+            loads: &[],
+        })
+        .unwrap();
+    assert_eq!(eq3.state.point(0), flexcurve::model::Point::new(0.0, 0.0));
+    assert_eq!(eq3.state.point(20), flexcurve::model::Point::new(5.0, 7.0));
+    let len = polyline_length(&eq3.state.points(), false);
+    assert!((len - 10.0).abs() < 0.05 * 10.0, "{len}");
+}
+
+#[test]
+fn unknown_top_level_fields_are_kept_on_save() {
+    let text = r#"{ "version": 1, "title": "my curve", "editor": { "zoom": 2.5, "notes": ["a", "b"] },
+                   "curve": { "points": [[0, 0], [1, 0]], "closed": false } }"#;
+    let scene = Scene::parse(text).unwrap();
+    let json = scene.to_json();
+    let back = Scene::parse(&json).unwrap();
+    assert_eq!(back.extra["title"], "my curve");
+    assert_eq!(back.extra["editor"]["zoom"], 2.5);
+    assert_eq!(back, scene);
+}
+
+#[test]
+fn edited_keeps_a_shape_and_writes_constraints_as_values() {
+    let text = r#"{ "version": 1, "note": 7, "curve": { "shape": "arc", "vertices": 9, "radius": 4, "end": 3.0 },
+                   "constraints": [ { "vertex": 0, "fix": ["x", "y"] } ] }"#;
+    let (scene, mut loaded) = Scene::read(text).unwrap();
+    loaded.problem.constraints.set(8, Dof::X, 1.25);
+    loaded.problem.constraints.set(3, Dof::Theta, -0.5);
+    let out = scene.edited(&loaded.problem, None, None);
+    assert_eq!(out.curve, scene.curve, "the shape is kept");
+    assert_eq!(out.extra["note"], 7);
+    let json = out.to_json();
+    assert!(
+        json.contains(r#"{ "vertex": 0, "position": [4.0, 0.0] }"#),
+        "{json}"
+    );
+    assert!(json.contains(r#"{ "vertex": 3, "theta": -0.5 }"#), "{json}");
+    assert!(json.contains(r#"{ "vertex": 8, "x": 1.25 }"#), "{json}");
+    let rebuilt = Scene::parse(&json).unwrap().build().unwrap();
+    assert_eq!(rebuilt.problem.constraints, loaded.problem.constraints);
+}
