@@ -285,6 +285,12 @@ pub fn sample(kind: ShapeKind, vertices: usize, p: &ShapeParams) -> Result<Vec<P
                     format!("a polygon needs at least 3 sides, found {k}"),
                 ));
             }
+            if k > n {
+                return Err(err(
+                    "sides",
+                    format!("{k} sides need at least {k} vertices, found {n}"),
+                ));
+            }
             let rot = finite("rotation", p.rotation, Some(0.0))?;
             let corners: Vec<Point> = (0..k)
                 .map(|j| polar(c, r, rot + std::f64::consts::TAU * j as f64 / k as f64))
@@ -298,6 +304,13 @@ pub fn sample(kind: ShapeKind, vertices: usize, p: &ShapeParams) -> Result<Vec<P
                 return Err(err(
                     "tips",
                     format!("a star needs at least 2 tips, found {k}"),
+                ));
+            }
+            if k > n / 2 {
+                let need = k.saturating_mul(2);
+                return Err(err(
+                    "tips",
+                    format!("{k} tips need at least {need} vertices, found {n}"),
                 ));
             }
             let outer = positive("outer", p.outer)?;

@@ -1,0 +1,169 @@
+//! `flexcurve solve` on good and bad scene files, through the real binary:
+//! bad input exits non-zero with a message naming the problem (and its
+//! line and column), never a panic; good input writes a result that reads
+//! back as a scene.
+
+use std::path::PathBuf;
+use std::process::Command;
+
+use flexcurve::scene::Scene;
+
+fn dir() -> PathBuf {
+    let d = std::env::temp_dir().join(format!("flexcurve-scene-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn solve(name: &str, text: &[u8]) -> (bool, String, String) {
+    let path = dir().join(name);
+    std::fs::write(&path, text).unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_flexcurve"))
+        .arg("solve")
+        .arg(&path)
+        .output()
+        .unwrap();
+    (
+        out.status.success(),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+#[test]
+fn bad_files_exit_non_zero_and_say_why() {
+    let curve = r#""curve": { "points": [[0, 0], [1, 0], [2, 0]] }"#;
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        (
+            "malformed.json",
+            "{ \"version\": 1, \"curve\": ".into(),
+            vec!["line 1", "EOF"],
+        ),
+        (
+            "huge.json",
+            format!(
+                "{{ \"version\": 1, {curve}, \"loads\": [{{ \"vertex\": 1, \"moment\": 1e999 }}] }}"
+            ),
+            vec!["line 1, column", "finite"],
+        ),
+        (
+            "nan.json",
+            format!(
+                "{{ \"version\": 1, {curve}, \"loads\": [{{ \"vertex\": 1, \"moment\": \"NaN\" }}] }}"
+            ),
+            vec!["NaN"],
+        ),
+        (
+            "zero.json",
+            "{ \"version\": 1, \"curve\": { \"points\": [[0, 0], [0, 0]] } }".into(),
+            vec!["zero length", "repeated point"],
+        ),
+        (
+            "few.json",
+            "{ \"version\": 1, \"curve\": { \"points\": [[0, 0]] } }".into(),
+            vec!["at least 2 vertices"],
+        ),
+        (
+            "few_closed.json",
+            "{ \"version\": 1, \"curve\": { \"points\": [[0, 0], [1, 0]], \"closed\": true } }"
+                .into(),
+            vec!["at least 3 vertices"],
+        ),
+        (
+            "range.json",
+            format!(
+                "{{ \"version\": 1, {curve}, \"constraints\": [{{ \"vertex\": 3, \"fix\": [\"x\"] }}] }}"
+            ),
+            vec!["constraints[0].vertex", "vertex 3", "3 vertices"],
+        ),
+        (
+            "contra.json",
+            format!(
+                "{{ \"version\": 1, {curve}, \"constraints\": [{{ \"vertex\": 2, \"fix\": [\"x\"], \"x\": 5 }}] }}"
+            ),
+            vec!["contradictory", "x of vertex 2"],
+        ),
+        (
+            "material.json",
+            format!("{{ \"version\": 1, {curve}, \"material\": {{ \"I\": 0 }} }}"),
+            vec!["material.I", "positive"],
+        ),
+        (
+            "unknown.json",
+            format!(
+                "{{ \"version\": 1, {curve}, \"constraints\": [{{ \"vertex\": 2, \"positon\": [1, 1] }}] }}"
+            ),
+            vec!["unknown field `positon`"],
+        ),
+    ];
+    for (name, text, says) in cases {
+        let (ok, stdout, stderr) = solve(name, text.as_bytes());
+        assert!(!ok, "{name} was accepted: {stdout}");
+        assert!(stdout.is_empty(), "{name}: nothing on stdout");
+        assert!(!stderr.contains("panicked"), "{name} panicked: {stderr}");
+        assert!(stderr.starts_with("error: "), "{name}: {stderr}");
+        assert!(
+            stderr.contains(name),
+            "{name}: the message names the file: {stderr}"
+        );
+        for s in says {
+            assert!(stderr.contains(s), "{name}: {stderr:?} lacks {s:?}");
+        }
+    }
+    let (ok, _, stderr) = solve("binary.json", &[0x7b, 0xff, 0x00, 0x9c]);
+    assert!(!ok && stderr.contains("not UTF-8"), "{stderr}");
+    let missing = Command::new(env!("CARGO_BIN_EXE_flexcurve"))
+        .args(["solve", "/nonexistent/scene.json"])
+        .output()
+        .unwrap();
+    assert!(!missing.status.success());
+    assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/scene.json"));
+}
+
+#[test]
+fn a_good_scene_solves_deterministically_and_its_result_reads_back() {
+    let text = r#"{
+  "version": 1,
+  "title": "kept",
+  "curve": { "shape": "line", "vertices": 11, "to": [10, 0] },
+  "constraints": [ { "vertex": 0, "fix": ["x", "y", "theta"] }, { "vertex": 10, "position": [8, 4] } ]
+}"#;
+    let (ok, first, stderr) = solve("good.json", text.as_bytes());
+    assert!(ok, "{stderr}");
+    let (_, second, _) = solve("good.json", text.as_bytes());
+    assert_eq!(first, second, "byte-identical output");
+    let (scene, loaded) = Scene::read(&first).unwrap();
+    assert_eq!(scene.extra["title"], "kept");
+    assert!(scene.report.as_ref().unwrap().converged);
+    assert_eq!(
+        loaded.state.point(10),
+        flexcurve::model::Point::new(8.0, 4.0)
+    );
+    // Solving the result again (it starts from its state) changes no digit.
+    let (ok, third, stderr) = solve("result.json", first.as_bytes());
+    assert!(ok, "{stderr}");
+    let again = Scene::parse(&third).unwrap();
+    let drift = again
+        .state
+        .as_ref()
+        .unwrap()
+        .points
+        .iter()
+        .zip(&scene.state.as_ref().unwrap().points)
+        .map(|(a, b)| (a[0] - b[0]).abs().max((a[1] - b[1]).abs()))
+        .fold(0.0, f64::max);
+    assert!(drift < 1e-9, "{drift}");
+
+    // --out writes the same bytes to a file.
+    let out = dir().join("out.json");
+    let status = Command::new(env!("CARGO_BIN_EXE_flexcurve"))
+        .args([
+            "solve",
+            dir().join("good.json").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ])
+        .status()
+        .unwrap();
+    assert!(status.success());
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), first);
+}
