@@ -1,0 +1,163 @@
+//! End to end: the real `flexcurve` binary in a real pseudo-terminal
+//! (portable-pty, no system tool needed), its output read through a
+//! terminal emulator (vt100). Checks that the editor shows the curve, reacts
+//! to keys, and that quitting restores the terminal: the alternate screen is
+//! left, mouse capture is off, the cursor is shown, and the line settings
+//! (raw mode) are back to what they were before.
+//!
+//! Timeouts here only keep a broken build from hanging the suite; nothing
+//! measures speed.
+
+use std::io::{Read, Write};
+use std::sync::{Arc, Mutex};
+use std::thread;
+use std::time::{Duration, Instant};
+
+use portable_pty::{CommandBuilder, PtySize, native_pty_system};
+
+const ROWS: u16 = 24;
+const COLS: u16 = 80;
+const PATIENCE: Duration = Duration::from_secs(60);
+
+struct Session {
+    master: Box<dyn portable_pty::MasterPty + Send>,
+    writer: Box<dyn Write + Send>,
+    child: Box<dyn portable_pty::Child + Send + Sync>,
+    /// Everything the editor wrote, and the emulated screen.
+    output: Arc<Mutex<(Vec<u8>, vt100::Parser)>>,
+    /// Line settings of the pty before the editor started.
+    termios_before: (u32, u32, u32),
+}
+
+/// The pty's line settings (local, input, output flags): raw mode changes them.
+fn termios_flags(master: &dyn portable_pty::MasterPty) -> (u32, u32, u32) {
+    let t = master.get_termios().expect("termios of the pty");
+    (t.local_flags.bits() as u32, t.input_flags.bits() as u32, t.output_flags.bits() as u32)
+}
+
+fn start(args: &[&str]) -> Session {
+    let pty = native_pty_system()
+        .openpty(PtySize { rows: ROWS, cols: COLS, pixel_width: 0, pixel_height: 0 })
+        .expect("open a pseudo-terminal");
+    let termios_before = termios_flags(&*pty.master);
+    let mut cmd = CommandBuilder::new(env!("CARGO_BIN_EXE_flexcurve"));
+    cmd.args(args);
+    cmd.env("TERM", "xterm-256color");
+    cmd.env_remove("NO_COLOR");
+    cmd.cwd(env!("CARGO_MANIFEST_DIR"));
+    let child = pty.slave.spawn_command(cmd).expect("spawn flexcurve in the pty");
+    drop(pty.slave);
+    let mut reader = pty.master.try_clone_reader().unwrap();
+    let writer = pty.master.take_writer().unwrap();
+    let output = Arc::new(Mutex::new((Vec::new(), vt100::Parser::new(ROWS.try_into().unwrap(), COLS.try_into().unwrap(), 0))));
+    let out = Arc::clone(&output);
+    thread::spawn(move || {
+        let mut buf = [0u8; 4096];
+        loop {
+            match reader.read(&mut buf) {
+                Ok(0) | Err(_) => break,
+                Ok(n) => {
+                    let mut o = out.lock().unwrap();
+                    o.0.extend_from_slice(&buf[..n]);
+                    o.1.process(&buf[..n]);
+                }
+            }
+        }
+    });
+    Session { master: pty.master, writer, child, output, termios_before }
+}
+
+impl Session {
+    fn screen(&self) -> String {
+        self.output.lock().unwrap().1.screen().contents()
+    }
+
+    /// Waits until the screen satisfies `ok`; panics with the screen if it
+    /// never does.
+    fn wait_for(&self, what: &str, ok: impl Fn(&vt100::Screen) -> bool) {
+        let start = Instant::now();
+        loop {
+            if ok(self.output.lock().unwrap().1.screen()) {
+                return;
+            }
+            if start.elapsed() > PATIENCE {
+                panic!("waited {PATIENCE:?} for {what}; the screen shows:\n{}", self.screen());
+            }
+            thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    fn send(&mut self, keys: &str) {
+        self.writer.write_all(keys.as_bytes()).unwrap();
+        self.writer.flush().unwrap();
+    }
+
+    fn wait_exit(&mut self) -> portable_pty::ExitStatus {
+        let start = Instant::now();
+        loop {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                // Let the reader take the last bytes.
+                thread::sleep(Duration::from_millis(200));
+                return status;
+            }
+            if start.elapsed() > PATIENCE {
+                let _ = self.child.kill();
+                panic!("flexcurve did not exit; the screen shows:\n{}", self.screen());
+            }
+            thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    fn termios_now(&self) -> (u32, u32, u32) {
+        termios_flags(&*self.master)
+    }
+}
+
+fn braille_cells(screen: &vt100::Screen) -> usize {
+    screen.contents().chars().filter(|c| ('\u{2801}'..='\u{28ff}').contains(c)).count()
+}
+
+fn assert_restored(s: &Session) {
+    let o = s.output.lock().unwrap();
+    let screen = o.1.screen();
+    assert!(!screen.alternate_screen(), "the alternate screen was not left");
+    assert_eq!(screen.mouse_protocol_mode(), vt100::MouseProtocolMode::None, "mouse capture is still on");
+    assert!(!screen.hide_cursor(), "the cursor is still hidden");
+    drop(o);
+    assert_eq!(s.termios_now(), s.termios_before, "raw mode was not turned off (line settings differ)");
+}
+
+#[test]
+fn the_editor_shows_the_curve_and_quitting_restores_the_terminal() {
+    let mut s = start(&[]);
+    s.wait_for("the curve on a braille canvas", |sc| sc.alternate_screen() && braille_cells(sc) >= 10);
+    {
+        let o = s.output.lock().unwrap();
+        assert_ne!(o.1.screen().mouse_protocol_mode(), vt100::MouseProtocolMode::None, "mouse capture is on while editing");
+    }
+    assert_ne!(s.termios_now(), s.termios_before, "raw mode is on while editing");
+
+    // A key changes the drawing: lift the free end.
+    let before = s.screen();
+    s.send("5k");
+    s.wait_for("the curve to move after 5k", |sc| sc.contents() != before);
+
+    // Unsaved changes: q asks first; :q! quits without saving.
+    s.send(":q!\r");
+    let status = s.wait_exit();
+    assert!(status.success(), "exit status {status:?}; screen:\n{}", s.screen());
+    assert_restored(&s);
+    let bytes = s.output.lock().unwrap().0.clone();
+    let text = String::from_utf8_lossy(&bytes);
+    assert!(text.contains("\x1b[?1049l"), "no leave-alternate-screen sequence at exit");
+}
+
+#[test]
+fn a_scene_file_opens_and_q_quits_at_once_when_nothing_changed() {
+    let mut s = start(&["tests/scripts/closed.json"]);
+    s.wait_for("the closed curve", |sc| braille_cells(sc) >= 10);
+    s.send("q");
+    let status = s.wait_exit();
+    assert!(status.success(), "exit status {status:?}");
+    assert_restored(&s);
+}
