@@ -1,10 +1,106 @@
-//! `flexcurve play` (not implemented yet).
+//! `flexcurve play SCENE.json KEYS [--size 80x24] [--out RESULT.json]
+//! [--svg OUT.svg] [--screen]`: replays a key script on a scene, headless,
+//! through the editor's own run loop (see [`crate::playback`]).
+//!
+//! Outputs: the final scene (the core's result format, with `state` and
+//! `report`) is written atomically to `--out`; without `--out` it goes to
+//! standard output, unless `--screen` is given, in which case standard
+//! output gets the final screen as text instead. The same inputs give
+//! byte-identical outputs.
 
-use super::CliResult;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use super::{CliResult, fail};
+use crate::playback::{self, MAX_SIZE, PlaybackError};
+use crate::scene::{Scene, write_atomic};
+
+/// The largest key-script file read (a script holds at most
+/// [`playback::script::MAX_STEPS`] steps; this leaves room for comments).
+pub const MAX_SCRIPT_BYTES: u64 = 16 << 20;
 
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The scene to start from.
+    pub scene: PathBuf,
+    /// The key script (`-` for standard input). Notation: see the README.
+    pub keys: PathBuf,
+    /// Terminal size, COLSxROWS.
+    #[arg(long, default_value = "80x24", value_parser = parse_size)]
+    pub size: (u16, u16),
+    /// Where to write the final scene (standard output when omitted and
+    /// --screen is not given).
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    /// Also write the final curve as SVG.
+    #[arg(long)]
+    pub svg: Option<PathBuf>,
+    /// Print the final screen as text on standard output.
+    #[arg(long)]
+    pub screen: bool,
+}
 
-pub fn run(_args: &Args) -> CliResult {
-    Err(super::fail("`flexcurve play` is not implemented yet"))
+/// Reads `COLSxROWS` (`80x24`).
+pub fn parse_size(s: &str) -> Result<(u16, u16), String> {
+    let bad = || format!("bad size \"{s}\": expected COLSxROWS, for example 80x24, each 1 to {MAX_SIZE}");
+    let (c, r) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    let c: u16 = c.trim().parse().map_err(|_| bad())?;
+    let r: u16 = r.trim().parse().map_err(|_| bad())?;
+    if !(1..=MAX_SIZE).contains(&c) || !(1..=MAX_SIZE).contains(&r) {
+        return Err(bad());
+    }
+    Ok((c, r))
+}
+
+fn read_script(path: &Path) -> Result<String, Box<dyn std::error::Error>> {
+    let name = path.display();
+    let mut bytes = Vec::new();
+    let read = if path == Path::new("-") {
+        std::io::stdin().lock().take(MAX_SCRIPT_BYTES + 1).read_to_end(&mut bytes)
+    } else {
+        std::fs::File::open(path).and_then(|f| f.take(MAX_SCRIPT_BYTES + 1).read_to_end(&mut bytes))
+    };
+    read.map_err(|e| fail(format!("{name}: {e}")))?;
+    if bytes.len() as u64 > MAX_SCRIPT_BYTES {
+        return Err(fail(format!("{name}: a key script is at most {MAX_SCRIPT_BYTES} bytes")));
+    }
+    String::from_utf8(bytes).map_err(|e| fail(format!("{name}: not UTF-8 text: {e}")))
+}
+
+pub fn run(args: &Args) -> CliResult {
+    let scene = Scene::load(&args.scene)?;
+    let text = read_script(&args.keys)?;
+    if args.svg.is_some() {
+        // Refuse before replaying, so nothing is half-written.
+        return Err(fail("--svg is not available yet: the SVG exporter (src/svg) has not landed"));
+    }
+    let out = playback::run(scene, text.as_str(), args.size).map_err(|e| match e {
+        PlaybackError::Script(e) => fail(format!("{}: {e}", args.keys.display())),
+        PlaybackError::Scene(e) => fail(format!("{}: {e}", args.scene.display())),
+        e => fail(format!("{}: {e}", args.keys.display())),
+    })?;
+    let json = out.final_scene.to_json();
+    match &args.out {
+        Some(path) => write_atomic(path, json.as_bytes())?,
+        None if !args.screen => print!("{json}"),
+        None => {}
+    }
+    if args.screen {
+        print!("{}", out.final_screen);
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes() {
+        assert_eq!(parse_size("80x24"), Ok((80, 24)));
+        assert_eq!(parse_size("100X30"), Ok((100, 30)));
+        for bad in ["80", "x24", "0x24", "80x0", "1001x5", "axb", "80x24x3", ""] {
+            assert!(parse_size(bad).is_err(), "{bad}");
+        }
+    }
 }

@@ -219,11 +219,18 @@ pub fn round_floats(value: &mut serde_json::Value, decimals: u32) {
     }
 }
 
-/// A scene as pretty JSON with its floats rounded (see [`round_floats`]).
+/// A scene as JSON (the scene format's own layout) with its floats rounded
+/// (see [`round_floats`]).
 pub fn rounded_json(scene: &Scene, decimals: u32) -> String {
     let mut v: serde_json::Value = serde_json::from_str(&scene.to_json()).expect("a scene's JSON reads back");
     round_floats(&mut v, decimals);
-    let mut s = serde_json::to_string_pretty(&v).expect("a JSON value serialises");
-    s.push('\n');
-    s
+    let text = serde_json::to_string(&v).expect("a JSON value serialises");
+    match Scene::parse(&text) {
+        Ok(rounded) => rounded.to_json(),
+        Err(_) => {
+            let mut s = serde_json::to_string_pretty(&v).expect("a JSON value serialises");
+            s.push('\n');
+            s
+        }
+    }
 }

@@ -1,0 +1,108 @@
+//! `flexcurve play`: the binary replays a key script headless, writes the
+//! final scene atomically, prints the screen, and is byte-for-byte
+//! deterministic.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+use flexcurve::playback;
+use flexcurve::scene::Scene;
+
+fn bin() -> Command {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_flexcurve"));
+    c.current_dir(env!("CARGO_MANIFEST_DIR"));
+    c
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("flexcurve-playback-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+fn ok(out: Output) -> Output {
+    assert!(out.status.success(), "exit {:?}\nstderr: {}", out.status, String::from_utf8_lossy(&out.stderr));
+    out
+}
+
+const SCENE: &str = "tests/scripts/closed.json";
+const KEYS: &str = "tests/scripts/closed.keys";
+
+#[test]
+fn play_writes_the_final_scene_and_is_byte_identical_across_runs() {
+    let (a, b) = (tmp("a.json"), tmp("b.json"));
+    for p in [&a, &b] {
+        ok(bin().args(["play", SCENE, KEYS, "--out"]).arg(p).output().unwrap());
+    }
+    let (ja, jb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert_eq!(ja, jb, "two runs must write identical bytes");
+    // It is the library's playback result, in the scene format.
+    let scene = Scene::load(Path::new(SCENE)).unwrap();
+    let text = std::fs::read_to_string(KEYS).unwrap();
+    let lib = playback::run(scene, text.as_str(), (80, 24)).unwrap();
+    assert_eq!(String::from_utf8(ja).unwrap(), lib.final_scene.to_json());
+    let back = Scene::load(&a).unwrap();
+    assert!(back.state.is_some() && back.report.is_some(), "the result format has state and report");
+}
+
+#[test]
+fn screen_prints_the_final_screen_at_the_given_size() {
+    let run = || ok(bin().args(["play", SCENE, KEYS, "--screen", "--size", "60x20"]).output().unwrap()).stdout;
+    let (first, second) = (run(), run());
+    assert_eq!(first, second);
+    let screen = String::from_utf8(first).unwrap();
+    assert_eq!(screen.lines().count(), 20);
+    assert!(screen.lines().all(|l| l.chars().count() <= 60));
+    let scene = Scene::load(Path::new(SCENE)).unwrap();
+    let lib = playback::run(scene, std::fs::read_to_string(KEYS).unwrap().as_str(), (60, 20)).unwrap();
+    assert_eq!(screen, lib.final_screen);
+    assert!(screen.contains("timoshenko"), "{screen}");
+}
+
+#[test]
+fn without_out_or_screen_the_scene_goes_to_standard_output() {
+    let out = ok(bin().args(["play", SCENE, KEYS]).output().unwrap());
+    let scene = Scene::parse(std::str::from_utf8(&out.stdout).unwrap()).unwrap();
+    assert!(scene.state.is_some());
+}
+
+#[test]
+fn the_script_can_come_from_standard_input() {
+    let mut child =
+        bin().args(["play", SCENE, "-", "--screen"]).stdin(Stdio::piped()).stdout(Stdio::piped()).spawn().unwrap();
+    child.stdin.take().unwrap().write_all(b"6G 2K\n").unwrap();
+    let out = ok(child.wait_with_output().unwrap());
+    let screen = String::from_utf8(out.stdout).unwrap();
+    assert!(screen.contains("vertex 6 of 0-23"), "{screen}");
+}
+
+#[test]
+fn errors_name_the_file_the_line_and_the_column() {
+    let keys = tmp("bad.keys");
+    std::fs::write(&keys, "jj\n  k<Left><Bogus>\n").unwrap();
+    let out = bin().args(["play", SCENE]).arg(&keys).output().unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("bad.keys") && err.contains("line 2, column 10") && err.contains("<Bogus>"), "{err}");
+
+    let out = bin().args(["play", SCENE, KEYS, "--size", "80"]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("COLSxROWS"));
+
+    let out = bin().args(["play", "no/such/scene.json", KEYS]).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("no/such/scene.json"));
+}
+
+#[test]
+fn a_failed_play_writes_nothing() {
+    let out_path = tmp("never.json");
+    let _ = std::fs::remove_file(&out_path);
+    let keys = tmp("quits-early.keys");
+    std::fs::write(&keys, ":q!<CR>\nj\n").unwrap();
+    let out = bin().args(["play", SCENE]).arg(&keys).arg("--out").arg(&out_path).output().unwrap();
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("quit"), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(!out_path.exists());
+}
