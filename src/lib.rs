@@ -8,6 +8,8 @@
 
 pub mod model;
 pub mod solver;
+/// Image warping along the curve (headless; PNG files with `app`).
+pub mod warp;
 
 #[cfg(feature = "app")]
 pub mod scene;
