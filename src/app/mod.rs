@@ -23,7 +23,7 @@ use std::time::Duration;
 use crossterm::event::Event;
 use ratatui::layout::Rect;
 
-use crate::model::{Constraints, Load, Material, ModelKind, Point, Problem, State, Theory};
+use crate::model::{Constraints, Load, Material, ModelKind, Point, Problem, State};
 use crate::scene::{Scene, SceneError};
 use crate::solver::{Report, Solver, Step};
 
@@ -341,10 +341,6 @@ impl App {
             selected: self.selected,
             label: label.to_string(),
         }
-    }
-
-    pub(crate) fn theory(&self) -> Theory {
-        self.problem.material.theory
     }
 
     pub(crate) fn moment_at(&self, v: usize) -> f64 {

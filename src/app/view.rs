@@ -1,14 +1,431 @@
 //! The view: `Widget for &App`. It borrows the app and changes nothing but
 //! the remembered canvas area (a `Cell`, for mouse mapping).
+//!
+//! Layout: the canvas fills the screen above three text rows: the selected
+//! vertex, the last solve, and a message / command line. The curve is one
+//! braille [`Polyline`] shape; pins and the selection are glyphs drawn over
+//! the canvas (see [`LEGEND`](super::commands::LEGEND)), so they show without
+//! colour.
 
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
-use ratatui::widgets::Widget;
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::symbols::Marker;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::canvas::{Canvas, Painter, Shape};
+use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
 
-use super::App;
+use super::commands::{COMMANDS, LEGEND, LINE_COMMANDS, MOUSE, keys_text};
+use super::transform::Viewport;
+use super::{App, Mode};
+use crate::model::{Dof, Point};
+
+/// The smallest screen the layout needs.
+pub const MIN_WIDTH: u16 = 30;
+pub const MIN_HEIGHT: u16 = 6;
+/// Text rows under the canvas.
+const STATUS_ROWS: u16 = 3;
+
+/// Points of a polyline: a state's `(x, y, theta)` triples or plain points.
+#[derive(Clone, Copy, Debug)]
+pub enum Coords<'a> {
+    /// `q = [x0, y0, t0, x1, y1, t1, ...]`.
+    Strided(&'a [f64]),
+    Points(&'a [Point]),
+}
+
+impl Coords<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Coords::Strided(q) => q.len() / 3,
+            Coords::Points(p) => p.len(),
+        }
+    }
+
+    fn get(&self, i: usize) -> Point {
+        match self {
+            Coords::Strided(q) => Point::new(q[3 * i], q[3 * i + 1]),
+            Coords::Points(p) => p[i],
+        }
+    }
+}
+
+/// A whole polyline as one canvas shape: every segment is clipped to the
+/// canvas and rasterised in dots, with no per-segment allocation, so a
+/// 100,000-vertex curve draws in about a millisecond.
+#[derive(Clone, Copy, Debug)]
+pub struct Polyline<'a> {
+    pub viewport: &'a Viewport,
+    pub coords: Coords<'a>,
+    pub closed: bool,
+    pub color: Color,
+}
+
+impl Shape for Polyline<'_> {
+    fn draw(&self, painter: &mut Painter) {
+        let n = self.coords.len();
+        if n == 0 {
+            return;
+        }
+        let (w, h) = self.viewport.dots();
+        let dot = |i: usize| self.viewport.world_to_dot(self.coords.get(i));
+        let mut prev = dot(0);
+        if n == 1 {
+            raster(prev, prev, w, h, painter, self.color);
+        }
+        let last = if self.closed { n } else { n - 1 };
+        for i in 1..=last {
+            let cur = dot(i % n);
+            raster(prev, cur, w, h, painter, self.color);
+            prev = cur;
+        }
+    }
+}
+
+/// Paints the dots of the segment `a -> b` (continuous dot coordinates)
+/// that lie on the `w x h` dot grid.
+fn raster(a: (f64, f64), b: (f64, f64), w: usize, h: usize, painter: &mut Painter, color: Color) {
+    let Some((a, b)) = clip(a, b, (-0.5, w as f64 - 0.5), (-0.5, h as f64 - 0.5)) else { return };
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let steps = dx.abs().max(dy.abs()).ceil() as usize;
+    let mut last = (usize::MAX, usize::MAX);
+    for k in 0..=steps {
+        // The ends exactly, so that a vertex's dot is the one its marker uses.
+        let (fx, fy) = if k == steps {
+            b
+        } else {
+            let t = k as f64 / steps as f64;
+            (a.0 + dx * t, a.1 + dy * t)
+        };
+        let x = fx.round().clamp(0.0, (w - 1) as f64) as usize;
+        let y = fy.round().clamp(0.0, (h - 1) as f64) as usize;
+        if (x, y) != last {
+            painter.paint(x, y, color);
+            last = (x, y);
+        }
+    }
+}
+
+/// Liang-Barsky clipping of the segment `a -> b` to a box.
+fn clip(a: (f64, f64), b: (f64, f64), xr: (f64, f64), yr: (f64, f64)) -> Option<((f64, f64), (f64, f64))> {
+    if !(a.0.is_finite() && a.1.is_finite() && b.0.is_finite() && b.1.is_finite()) {
+        return None;
+    }
+    let (dx, dy) = (b.0 - a.0, b.1 - a.1);
+    let (mut t0, mut t1) = (0.0f64, 1.0f64);
+    for (p, q) in [(-dx, a.0 - xr.0), (dx, xr.1 - a.0), (-dy, a.1 - yr.0), (dy, yr.1 - a.1)] {
+        if p == 0.0 {
+            if q < 0.0 {
+                return None;
+            }
+        } else {
+            let r = q / p;
+            if p < 0.0 {
+                t0 = t0.max(r);
+            } else {
+                t1 = t1.min(r);
+            }
+            if t0 > t1 {
+                return None;
+            }
+        }
+    }
+    Some(((a.0 + t0 * dx, a.1 + t0 * dy), (a.0 + t1 * dx, a.1 + t1 * dy)))
+}
+
+/// The glyph of a vertex's pins (see the legend), `None` when unpinned.
+pub fn pin_glyph(x: bool, y: bool, theta: bool) -> Option<&'static str> {
+    match (x, y, theta) {
+        (true, true, true) => Some("#"),
+        (true, true, false) => Some("+"),
+        (false, false, true) => Some("o"),
+        (true, false, false) => Some("|"),
+        (false, true, false) => Some("-"),
+        (true, false, true) => Some("I"),
+        (false, true, true) => Some("="),
+        (false, false, false) => None,
+    }
+}
+
+impl App {
+    fn style(&self, color: Color) -> Style {
+        if self.monochrome { Style::default() } else { Style::default().fg(color) }
+    }
+
+    fn pins_of(&self, v: usize) -> (bool, bool, bool) {
+        let c = &self.problem.constraints;
+        (c.is_set(v, Dof::X), c.is_set(v, Dof::Y), c.is_set(v, Dof::Theta))
+    }
+
+    /// The status row about the selected vertex.
+    pub fn vertex_status(&self) -> String {
+        let v = self.selected;
+        let n = self.problem.curve.vertex_count();
+        let (x, y, t) = self.pins_of(v);
+        let mut pins: Vec<&str> = Vec::new();
+        if x {
+            pins.push("x");
+        }
+        if y {
+            pins.push("y");
+        }
+        if t {
+            pins.push("θ");
+        }
+        let pins = if pins.is_empty() { "none".to_string() } else { pins.join(" ") };
+        let p = self.state.point(v);
+        let mut s = format!(
+            "vertex {v} of 0-{}  pins: {pins}  at ({}, {})  θ {}°",
+            n - 1,
+            round(p.x, 3),
+            round(p.y, 3),
+            round(self.state.theta(v).to_degrees(), 1)
+        );
+        let m = self.moment_at(v);
+        if m != 0.0 {
+            s += &format!("  moment {}", round(m, 4));
+        }
+        s
+    }
+
+    /// The status row about the model and the last solve.
+    pub fn solve_status(&self) -> String {
+        let model = self.problem.model.name();
+        let theory = self.problem.material.theory.name();
+        let closed = self.problem.curve.is_closed();
+        let mut s = format!(
+            "{model} · {theory} · length {} (rest {})",
+            round(self.state.length(closed), 4),
+            round(self.problem.curve.length(), 4)
+        );
+        match &self.report {
+            Some(r) => {
+                s += &format!(" · {} it · res {}", r.iterations, self.residual_text(r.residual));
+                if self.show_timing {
+                    if let Some(info) = &self.last_solve {
+                        s += &format!(" · {:.1} ms", info.elapsed.as_secs_f64() * 1e3);
+                    }
+                }
+            }
+            None => s += " · not solved",
+        }
+        s
+    }
+
+    /// Residuals below 1e-8 vary in their last digits across platforms, so
+    /// the deterministic display (timings off) only says they are small.
+    fn residual_text(&self, r: f64) -> String {
+        if !self.show_timing && r < 1e-8 { "<1e-8".into() } else { format!("{r:.1e}") }
+    }
+
+    /// The bottom row: command line, question, message or hints.
+    fn bottom_line(&self) -> Line<'_> {
+        if let Mode::CommandLine(s) = &self.mode {
+            return Line::from(format!(":{s}█"));
+        }
+        if self.mode == Mode::ConfirmQuit {
+            return Line::from(Span::styled(
+                "unsaved changes: save before quitting? y = save and quit, n = quit without saving, Esc = stay",
+                self.style(Color::Yellow).add_modifier(Modifier::BOLD),
+            ));
+        }
+        if self.busy {
+            return Line::from(Span::styled("solving...", self.style(Color::Yellow)));
+        }
+        let file = match &self.path {
+            Some(p) => p.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default(),
+            None => "[no file]".into(),
+        };
+        let modified = if self.dirty { " [+]" } else { "" };
+        let mut spans = Vec::new();
+        if let Some(m) = &self.message {
+            let (prefix, color) = if m.error { ("error: ", Color::Red) } else { ("", Color::Green) };
+            spans.push(Span::styled(format!("{prefix}{}", m.text), self.style(color)));
+        } else {
+            if let Some(c) = self.keys.count {
+                spans.push(Span::raw(format!("count {c}  ")));
+            }
+            spans.push(Span::raw(format!("{file}{modified}  ? help  :w save  q quit")));
+        }
+        Line::from(spans)
+    }
+
+    fn draw_markers(&self, vp: &Viewport, buf: &mut Buffer) {
+        let area = vp.area;
+        let mut put = |col: u16, row: u16, glyph: &str, style: Style| {
+            if col >= area.x && col < area.right() && row >= area.y && row < area.bottom() {
+                buf[(col, row)].set_symbol(glyph).set_style(style);
+            }
+        };
+        let pin_style = self.style(Color::Magenta).add_modifier(Modifier::BOLD);
+        let mut last = usize::MAX;
+        for c in self.problem.constraints.iter() {
+            if c.vertex == last {
+                continue;
+            }
+            last = c.vertex;
+            let (x, y, t) = self.pins_of(c.vertex);
+            if let (Some(g), Some((col, row))) = (pin_glyph(x, y, t), vp.world_to_cell(self.state.point(c.vertex))) {
+                put(col, row, g, pin_style);
+            }
+        }
+        for l in &self.problem.loads {
+            if l.moment != 0.0 && !self.problem.constraints.iter().any(|c| c.vertex == l.vertex) {
+                if let Some((col, row)) = vp.world_to_cell(self.state.point(l.vertex)) {
+                    put(col, row, "*", pin_style);
+                }
+            }
+        }
+        let v = self.selected;
+        if let Some((col, row)) = vp.world_to_cell(self.state.point(v)) {
+            let sel = self.style(Color::Yellow).add_modifier(Modifier::BOLD);
+            let (x, y, t) = self.pins_of(v);
+            let glyph = pin_glyph(x, y, t).unwrap_or(if self.moment_at(v) != 0.0 { "*" } else { "@" });
+            put(col, row, glyph, sel);
+            if col > area.x {
+                put(col - 1, row, "[", sel);
+            }
+            put(col + 1, row, "]", sel);
+        }
+    }
+
+    /// The help text: every command of the table, the `:` commands, the
+    /// mouse and the legend.
+    pub fn help_lines() -> Vec<String> {
+        let mut lines = vec!["Keys (a count before a key repeats it: 10l, 5G)".to_string()];
+        for c in COMMANDS {
+            lines.push(format!("  {:<18} {}", keys_text(c), c.help));
+        }
+        lines.push("Command line".into());
+        for (k, h) in LINE_COMMANDS {
+            lines.push(format!("  {k:<18} {h}"));
+        }
+        lines.push("Mouse".into());
+        for (k, h) in MOUSE {
+            lines.push(format!("  {k:<18} {h}"));
+        }
+        lines.push("Markers".into());
+        for (k, h) in LEGEND {
+            lines.push(format!("  {k:<18} {h}"));
+        }
+        lines
+    }
+
+    fn draw_help(&self, area: Rect, scroll: u16, buf: &mut Buffer) {
+        let lines = Self::help_lines();
+        let width = area.width.saturating_sub(2).min(90);
+        let height = area.height.saturating_sub(1).min(lines.len() as u16 + 2);
+        if width < 4 || height < 3 {
+            return;
+        }
+        let x = area.x + (area.width - width) / 2;
+        let box_area = Rect::new(x, area.y, width, height);
+        let visible = height - 2;
+        let max_scroll = (lines.len() as u16).saturating_sub(visible);
+        let scroll = scroll.min(max_scroll);
+        let title = if max_scroll > 0 { " help: j/k scroll, ? or Esc close " } else { " help: ? or Esc close " };
+        Clear.render(box_area, buf);
+        let text: Vec<Line> = lines.into_iter().skip(scroll as usize).map(Line::from).collect();
+        Paragraph::new(text).block(Block::bordered().title(title)).render(box_area, buf);
+    }
+}
+
+/// A float rounded to `digits` decimals for display, without "-0".
+fn round(v: f64, digits: usize) -> String {
+    let s = format!("{v:.digits$}");
+    if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') { s[1..].to_string() } else { s }
+}
 
 impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        let _ = (area, buf);
+        if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
+            self.canvas_area.set(Rect::default());
+            let text = format!(
+                "terminal too small ({}x{}): flexcurve needs {MIN_WIDTH}x{MIN_HEIGHT}; q quits",
+                area.width, area.height
+            );
+            Paragraph::new(text).wrap(Wrap { trim: true }).render(area, buf);
+            return;
+        }
+        // A long message wraps onto up to three rows, taken from the canvas.
+        let bottom = self.bottom_line();
+        let rows = (bottom.width() as u16).div_ceil(area.width).clamp(1, 3);
+        let status_rows = STATUS_ROWS - 1 + rows;
+        let canvas = Rect::new(area.x, area.y, area.width, area.height - status_rows);
+        self.canvas_area.set(canvas);
+        if let Some(vp) = Viewport::new(canvas, &self.view) {
+            let closed = self.problem.curve.is_closed();
+            let rest = Polyline {
+                viewport: &vp,
+                coords: Coords::Points(self.problem.curve.points()),
+                closed,
+                color: if self.monochrome { Color::Reset } else { Color::DarkGray },
+            };
+            let curve = Polyline {
+                viewport: &vp,
+                coords: Coords::Strided(self.state.as_slice()),
+                closed,
+                color: if self.monochrome { Color::Reset } else { Color::Cyan },
+            };
+            let ghost = self.ghost;
+            Canvas::default()
+                .marker(Marker::Braille)
+                .x_bounds(vp.x_bounds())
+                .y_bounds(vp.y_bounds())
+                .paint(|ctx| {
+                    if ghost {
+                        ctx.draw(&rest);
+                        ctx.layer();
+                    }
+                    ctx.draw(&curve);
+                })
+                .render(canvas, buf);
+            self.draw_markers(&vp, buf);
+        }
+        let row = |i: u16, n: u16| Rect::new(area.x, area.y + area.height - status_rows + i, area.width, n);
+        let dim = self.style(Color::Gray);
+        Paragraph::new(self.vertex_status()).style(dim).render(row(0, 1), buf);
+        Paragraph::new(self.solve_status()).style(dim).render(row(1, 1), buf);
+        Paragraph::new(bottom).wrap(Wrap { trim: false }).render(row(2, rows), buf);
+        if let Mode::Help { scroll } = self.mode {
+            self.draw_help(canvas, scroll, buf);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clipping() {
+        let r = (-0.5, 9.5);
+        assert_eq!(clip((1.0, 1.0), (2.0, 2.0), r, r), Some(((1.0, 1.0), (2.0, 2.0))));
+        assert_eq!(clip((-5.0, 1.0), (-1.0, 1.0), r, r), None);
+        let ((x0, _), (x1, _)) = clip((-10.0, 5.0), (20.0, 5.0), r, r).unwrap();
+        assert_eq!((x0, x1), (-0.5, 9.5));
+        assert_eq!(clip((f64::NAN, 0.0), (1.0, 1.0), r, r), None);
+    }
+
+    #[test]
+    fn rounding_never_shows_minus_zero() {
+        assert_eq!(round(-0.0001, 3), "0.000");
+        assert_eq!(round(-1.5, 1), "-1.5");
+    }
+
+    #[test]
+    fn pin_glyphs_are_distinct() {
+        let mut seen = std::collections::HashSet::new();
+        for x in [false, true] {
+            for y in [false, true] {
+                for t in [false, true] {
+                    if let Some(g) = pin_glyph(x, y, t) {
+                        assert!(seen.insert(g));
+                        assert!(LEGEND.iter().any(|(k, _)| *k == g), "{g} is not in the legend");
+                    }
+                }
+            }
+        }
+        assert_eq!(seen.len(), 7);
     }
 }

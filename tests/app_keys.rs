@@ -1,0 +1,303 @@
+//! Key handling: sequences of events drive the real keymap and update (and
+//! the real run loop, so that the canvas exists for steps and the mouse),
+//! and the resulting state is checked.
+
+use crossterm::event::{
+    Event, KeyCode, KeyEvent, KeyEventKind, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
+};
+use flexcurve::app::{self, App, Mode};
+use flexcurve::model::Dof;
+use flexcurve::scene::Scene;
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+
+fn key(c: char) -> Event {
+    Event::Key(KeyEvent::new(KeyCode::Char(c), KeyModifiers::NONE))
+}
+
+fn code(code: KeyCode, mods: KeyModifiers) -> Event {
+    Event::Key(KeyEvent::new(code, mods))
+}
+
+fn keys(s: &str) -> Vec<Event> {
+    s.chars()
+        .map(|c| match c {
+            '\n' => code(KeyCode::Enter, KeyModifiers::NONE),
+            c => key(c),
+        })
+        .collect()
+}
+
+fn mouse(kind: MouseEventKind, col: u16, row: u16) -> Event {
+    Event::Mouse(MouseEvent { kind, column: col, row, modifiers: KeyModifiers::NONE })
+}
+
+/// Runs the loop on an 80x24 TestBackend.
+fn drive(app: &mut App, events: Vec<Event>) {
+    let mut terminal = Terminal::new(TestBackend::new(80, 24)).unwrap();
+    app::run(&mut terminal, app, &mut events.into_iter(), &mut |_, _| {}).unwrap();
+}
+
+fn default_app() -> App {
+    App::new(app::default_scene(), None).unwrap()
+}
+
+#[test]
+fn selection_keys() {
+    let mut a = default_app();
+    assert_eq!(a.selected(), 39, "starts on the free end");
+    drive(&mut a, keys("g"));
+    assert_eq!(a.selected(), 0);
+    drive(&mut a, vec![code(KeyCode::Tab, KeyModifiers::NONE)]);
+    assert_eq!(a.selected(), 1);
+    drive(&mut a, vec![key('3'), code(KeyCode::Tab, KeyModifiers::NONE)]);
+    assert_eq!(a.selected(), 4, "a count repeats Tab");
+    // What terminals send for S-Tab: BackTab with shift.
+    drive(&mut a, vec![code(KeyCode::BackTab, KeyModifiers::SHIFT)]);
+    assert_eq!(a.selected(), 3);
+    drive(&mut a, vec![code(KeyCode::BackTab, KeyModifiers::SHIFT); 5]);
+    assert_eq!(a.selected(), 38, "wraps around");
+    drive(&mut a, vec![code(KeyCode::Char('G'), KeyModifiers::SHIFT)]);
+    assert_eq!(a.selected(), 39);
+    drive(&mut a, keys("17G"));
+    assert_eq!(a.selected(), 17);
+    drive(&mut a, keys(":25\n"));
+    assert_eq!(a.selected(), 25);
+    assert_eq!(a.mode(), &Mode::Normal);
+    drive(&mut a, keys("99G"));
+    assert_eq!(a.selected(), 25, "no vertex 99: unchanged");
+    assert!(a.message().unwrap().error);
+    assert!(a.message().unwrap().text.contains("no vertex 99"));
+}
+
+#[test]
+fn key_releases_do_not_count() {
+    let mut a = default_app();
+    let mut release = KeyEvent::new(KeyCode::Char('g'), KeyModifiers::NONE);
+    release.kind = KeyEventKind::Release;
+    drive(&mut a, vec![Event::Key(release)]);
+    assert_eq!(a.selected(), 39);
+}
+
+#[test]
+fn a_move_is_a_prescribed_position_and_counts_multiply() {
+    let mut a = default_app();
+    drive(&mut a, keys("k"));
+    let step = a.viewport().unwrap().cell_width();
+    let c = &a.problem().constraints;
+    assert_eq!(c.get(39, Dof::X), Some(10.0));
+    assert_eq!(c.get(39, Dof::Y), Some(step));
+    // The solver holds prescribed values exactly.
+    assert_eq!(a.state().point(39).y, step);
+    drive(&mut a, keys("10l"));
+    let c = &a.problem().constraints;
+    assert!((c.get(39, Dof::X).unwrap() - (10.0 + 10.0 * step)).abs() < 1e-12);
+    assert_eq!(c.get(39, Dof::Y), Some(step));
+    drive(&mut a, keys("2J"));
+    let y = a.problem().constraints.get(39, Dof::Y).unwrap();
+    assert!((y - (step - 16.0 * step)).abs() < 1e-12, "J is 8 steps, twice");
+    // The clamp at vertex 0 holds.
+    assert_eq!(a.state().point(0), flexcurve::model::Point::new(0.0, 0.0));
+    assert_eq!(a.state().theta(0), 0.0);
+    assert_eq!(a.history_len(), (3, 0), "one undo step per command, whatever the count");
+}
+
+#[test]
+fn pins_toggle() {
+    let mut a = default_app();
+    drive(&mut a, keys("20G"));
+    let at = a.state().point(20);
+    drive(&mut a, keys("p"));
+    let c = &a.problem().constraints;
+    assert_eq!((c.get(20, Dof::X), c.get(20, Dof::Y), c.get(20, Dof::Theta)), (Some(at.x), Some(at.y), None));
+    drive(&mut a, keys("p"));
+    assert!(!a.problem().constraints.iter().any(|c| c.vertex == 20));
+    drive(&mut a, keys("x"));
+    let c = &a.problem().constraints;
+    assert!(c.is_set(20, Dof::X) && !c.is_set(20, Dof::Y));
+    drive(&mut a, keys("y"));
+    let c = &a.problem().constraints;
+    assert!(c.is_set(20, Dof::X) && c.is_set(20, Dof::Y));
+    drive(&mut a, keys("x"));
+    let c = &a.problem().constraints;
+    assert!(!c.is_set(20, Dof::X) && c.is_set(20, Dof::Y), "y stays: a sliding pin");
+    drive(&mut a, keys("t"));
+    assert!(a.problem().constraints.is_set(20, Dof::Theta));
+    drive(&mut a, keys("c"));
+    let c = &a.problem().constraints;
+    assert!(Dof::ALL.iter().all(|d| c.is_set(20, *d)), "clamp adds the missing pins");
+    drive(&mut a, keys("c"));
+    assert!(!a.problem().constraints.iter().any(|c| c.vertex == 20), "and a second c releases all");
+    drive(&mut a, keys("ptd"));
+    assert!(!a.problem().constraints.iter().any(|c| c.vertex == 20), "d releases every pin");
+    // Vertex 0's clamp was never touched.
+    assert!(Dof::ALL.iter().all(|d| a.problem().constraints.is_set(0, *d)));
+}
+
+#[test]
+fn undo_and_redo_restore_exactly() {
+    let mut a = default_app();
+    let s0 = a.state().clone();
+    drive(&mut a, keys("kkk"));
+    let s3 = a.state().clone();
+    drive(&mut a, keys("p"));
+    assert!(a.problem().constraints.get(39, Dof::X).is_none());
+    drive(&mut a, keys("u"));
+    assert_eq!(a.state(), &s3);
+    assert!(a.problem().constraints.get(39, Dof::X).is_some(), "undo brings the pin back");
+    drive(&mut a, keys("3u"));
+    assert_eq!(a.state(), &s0);
+    assert!(a.problem().constraints.get(39, Dof::X).is_none());
+    drive(&mut a, keys("u"));
+    assert_eq!(a.message().unwrap().text, "nothing to undo");
+    drive(&mut a, vec![code(KeyCode::Char('r'), KeyModifiers::CONTROL); 3]);
+    assert_eq!(a.state(), &s3);
+    assert_eq!(a.history_len(), (3, 1));
+    // A new edit forgets the redo.
+    drive(&mut a, keys("h"));
+    assert_eq!(a.history_len(), (4, 0));
+    // The rest shape never changes.
+    assert_eq!(a.problem().curve, default_app().problem().curve);
+}
+
+#[test]
+fn rotation_moment_model_and_theory() {
+    let mut a = default_app();
+    drive(&mut a, keys("2r"));
+    let t = a.problem().constraints.get(39, Dof::Theta).unwrap();
+    assert!((t - 2.0 * app::update::ROTATION_STEP).abs() < 1e-15);
+    assert_eq!(a.state().theta(39), t);
+    drive(&mut a, keys("R"));
+    let t = a.problem().constraints.get(39, Dof::Theta).unwrap();
+    assert!((t - app::update::ROTATION_STEP).abs() < 1e-15);
+
+    let mut b = default_app();
+    drive(&mut b, keys("3m"));
+    let load = b.problem().loads.iter().find(|l| l.vertex == 39).unwrap();
+    // E I (2 pi / 16) / L per step, with E = I = 1, L = 10.
+    assert!((load.moment - 3.0 * std::f64::consts::PI / 80.0).abs() < 1e-12);
+    assert!(b.state().theta(39) > 0.0, "a counter-clockwise moment turns the end up");
+    drive(&mut b, keys("n"));
+    assert!(b.problem().loads.is_empty());
+    assert!(b.state().theta(39).abs() < 1e-9, "without the moment the rod is straight again");
+
+    let mut c = default_app();
+    drive(&mut c, keys("5k"));
+    let names: Vec<&str> = (0..3)
+        .map(|_| {
+            drive(&mut c, keys("s"));
+            c.problem().model.name()
+        })
+        .collect();
+    assert_eq!(names, ["corotational", "linear", "nonlinear"]);
+    drive(&mut c, keys("b"));
+    assert_eq!(c.problem().material.theory.name(), "timoshenko");
+    drive(&mut c, keys("u"));
+    assert_eq!(c.problem().material.theory.name(), "euler-bernoulli");
+}
+
+#[test]
+fn a_failed_solve_changes_nothing() {
+    let mut a = default_app();
+    drive(&mut a, keys("gd"));
+    let before = (a.state().clone(), a.problem().clone(), a.history_len());
+    drive(&mut a, keys("Gm"));
+    let m = a.message().unwrap();
+    assert!(m.error && m.text.contains("failed"), "{m:?}");
+    assert_eq!(a.state(), &before.0);
+    assert_eq!(a.problem(), &before.1);
+    assert_eq!(a.history_len(), before.2);
+}
+
+#[test]
+fn quitting_asks_when_there_are_unsaved_changes() {
+    let mut a = default_app();
+    drive(&mut a, keys("q"));
+    assert!(a.should_quit(), "nothing to save: quits at once");
+
+    let mut a = default_app();
+    drive(&mut a, keys("kq"));
+    assert!(!a.should_quit());
+    assert_eq!(a.mode(), &Mode::ConfirmQuit);
+    drive(&mut a, vec![code(KeyCode::Esc, KeyModifiers::NONE)]);
+    assert_eq!(a.mode(), &Mode::Normal);
+    drive(&mut a, keys("qy"));
+    assert!(!a.should_quit(), "no file to save to: stays");
+    assert!(a.message().unwrap().text.contains(":w FILE"));
+    drive(&mut a, keys("qn"));
+    assert!(a.should_quit());
+
+    let mut a = default_app();
+    drive(&mut a, keys("k:q!\n"));
+    assert!(a.should_quit());
+}
+
+#[test]
+fn saving_keeps_state_and_constraints() {
+    let dir = std::env::temp_dir().join(format!("flexcurve-app-keys-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("bent.json");
+    let mut a = default_app();
+    drive(&mut a, keys("5k20Gxm"));
+    drive(&mut a, keys(&format!(":w {}\n", path.display())));
+    assert!(!a.is_dirty(), "{:?}", a.message());
+    assert_eq!(a.path(), Some(path.as_path()));
+
+    let reopened = App::new(Scene::load(&path).unwrap(), Some(path.clone())).unwrap();
+    assert_eq!(reopened.problem().constraints, a.problem().constraints);
+    assert_eq!(reopened.problem().loads, a.problem().loads);
+    for i in 0..40 {
+        let d = (reopened.state().point(i) - a.state().point(i)).norm();
+        assert!(d < 1e-9, "vertex {i} moved by {d} on reopening");
+    }
+    // C-s saves to the same file; :wq saves and quits.
+    let mut b = reopened;
+    drive(&mut b, keys("k"));
+    assert!(b.is_dirty());
+    drive(&mut b, vec![code(KeyCode::Char('s'), KeyModifiers::CONTROL)]);
+    assert!(!b.is_dirty());
+    drive(&mut b, keys("k:wq\n"));
+    assert!(b.should_quit() && !b.is_dirty());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn mouse_press_selects_and_drag_moves() {
+    let mut a = default_app();
+    drive(&mut a, vec![]);
+    let vp = a.viewport().unwrap();
+    let (col, row) = vp.world_to_cell(a.state().point(20)).unwrap();
+    drive(&mut a, vec![mouse(MouseEventKind::Down(MouseButton::Left), col, row)]);
+    assert_eq!(a.selected(), 20);
+    drive(
+        &mut a,
+        vec![
+            mouse(MouseEventKind::Drag(MouseButton::Left), col, row - 2),
+            mouse(MouseEventKind::Drag(MouseButton::Left), col, row - 4),
+            mouse(MouseEventKind::Up(MouseButton::Left), col, row - 4),
+        ],
+    );
+    let target = vp.cell_to_world(col, row - 4);
+    assert_eq!(a.state().point(20), target, "dragged to the pointer's cell centre");
+    assert_eq!(a.history_len(), (1, 0), "a whole drag is one undo step");
+    drive(&mut a, keys("u"));
+    assert_eq!(a.state(), default_app().state());
+}
+
+#[test]
+fn recording_keeps_every_counted_event() {
+    let mut a = default_app();
+    a.start_recording();
+    let mut release = KeyEvent::new(KeyCode::Char('k'), KeyModifiers::NONE);
+    release.kind = KeyEventKind::Release;
+    drive(&mut a, vec![key('1'), key('0'), Event::Key(release), key('l'), Event::Resize(90, 30)]);
+    assert_eq!(a.recorded_events().len(), 4);
+}
+
+#[test]
+fn giant_counts_are_bounded() {
+    let mut a = default_app();
+    drive(&mut a, keys("99999999999999999999999G"));
+    assert_eq!(a.selected(), 39, "no such vertex: an error, not a hang");
+    assert!(a.message().unwrap().text.contains(&app::keymap::MAX_COUNT.to_string()));
+}

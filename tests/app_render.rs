@@ -1,0 +1,98 @@
+//! Render tests of the editor on ratatui's TestBackend, at a fixed size,
+//! with insta snapshots of the glyphs (no styles: markers must show without
+//! colour).
+
+use crossterm::event::{Event, KeyCode, KeyEvent, KeyModifiers};
+use flexcurve::app::{self, App};
+use ratatui::Terminal;
+use ratatui::backend::TestBackend;
+use ratatui::buffer::Buffer;
+
+/// The buffer as text: one line per row, glyphs only, trailing spaces cut.
+fn text(buf: &Buffer) -> String {
+    let area = buf.area;
+    let mut out = String::new();
+    for y in area.top()..area.bottom() {
+        let mut line = String::new();
+        for x in area.left()..area.right() {
+            line.push_str(buf[(x, y)].symbol());
+        }
+        out.push_str(line.trim_end());
+        out.push('\n');
+    }
+    out
+}
+
+fn key(c: char) -> Event {
+    Event::Key(KeyEvent::new(KeyCode::Char(c), KeyModifiers::NONE))
+}
+
+fn keys(s: &str) -> Vec<Event> {
+    s.chars().map(key).collect()
+}
+
+/// Runs the real loop on `events` at `w x h` and returns the final screen.
+fn screen(app: &mut App, w: u16, h: u16, events: Vec<Event>) -> String {
+    let mut terminal = Terminal::new(TestBackend::new(w, h)).unwrap();
+    let mut last = String::new();
+    app::run(&mut terminal, app, &mut events.into_iter(), &mut |_, buf| last = text(buf)).unwrap();
+    last
+}
+
+fn default_app() -> App {
+    App::new(app::default_scene(), None).unwrap()
+}
+
+#[test]
+fn default_scene() {
+    insta::assert_snapshot!(screen(&mut default_app(), 80, 24, vec![]));
+}
+
+#[test]
+fn a_selection() {
+    // 12G selects vertex 12: brackets around an @ in the middle of the curve.
+    insta::assert_snapshot!(screen(&mut default_app(), 80, 24, keys("12G")));
+}
+
+#[test]
+fn pins_of_each_kind() {
+    // Bend the tip up 8 cells (a prescribed position: '+'), then pin vertex 8 x only
+    // ('|'), 16 y only ('-'), 24 rotation ('o'), 30 clamp ('#'), 34 x and
+    // rotation ('I'), 20 y and rotation ('='); vertex 0 is clamped already.
+    let script = "8k8Gx16Gy24Gt30Gc34Gxt20Gyt";
+    insta::assert_snapshot!(screen(&mut default_app(), 80, 24, keys(script)));
+}
+
+#[test]
+fn help_overlay() {
+    insta::assert_snapshot!(screen(&mut default_app(), 100, 60, keys("?")));
+}
+
+#[test]
+fn help_overlay_scrolled_on_a_small_screen() {
+    insta::assert_snapshot!(screen(&mut default_app(), 80, 24, keys("?jjjjj")));
+}
+
+#[test]
+fn a_failed_solve_says_so() {
+    // Release vertex 0: nothing holds the curve, so a moment has no
+    // equilibrium; the message says so and the curve stays put.
+    insta::assert_snapshot!(screen(&mut default_app(), 80, 24, keys("gdGm")));
+}
+
+#[test]
+fn a_too_small_terminal() {
+    insta::assert_snapshot!("20x5", screen(&mut default_app(), 20, 5, keys("kkk")));
+    insta::assert_snapshot!("1x1", screen(&mut default_app(), 1, 1, keys("kkk")));
+}
+
+#[test]
+fn a_resize_redraws_at_the_new_size() {
+    let events = vec![key('k'), Event::Resize(50, 12), key('k')];
+    insta::assert_snapshot!(screen(&mut default_app(), 80, 24, events));
+}
+
+#[test]
+fn rest_ghost_and_command_line() {
+    insta::assert_snapshot!(screen(&mut default_app(), 80, 24, keys("8K8Kv:w")));
+}
