@@ -123,11 +123,36 @@ fn rounding_floats_for_snapshots() {
 }
 
 /// A synthetic session: what a terminal would send, releases and focus
-/// changes included, with a resize in the middle.
-fn session() -> Vec<Event> {
+/// changes included, with a resize in the middle; the mouse presses on the
+/// cell where vertex 20 is drawn (`grab`) and drags it.
+fn session(grab: (u16, u16)) -> Vec<Event> {
     let key = |c: KeyCode, m: KeyModifiers| Event::Key(KeyEvent::new(c, m));
     let release = |c: KeyCode| Event::Key(KeyEvent::new_with_kind(c, KeyModifiers::NONE, KeyEventKind::Release));
     let mouse = |kind, column, row| Event::Mouse(MouseEvent { kind, column, row, modifiers: KeyModifiers::NONE });
+    let n = KeyModifiers::NONE;
+    let (c, r) = grab;
+    let mut events = first_part();
+    events.extend([
+        mouse(MouseEventKind::Down(MouseButton::Left), c, r),
+        mouse(MouseEventKind::Drag(MouseButton::Left), c + 2, r.saturating_sub(2)),
+        mouse(MouseEventKind::Drag(MouseButton::Left), c + 3, r.saturating_sub(4)),
+        mouse(MouseEventKind::Up(MouseButton::Left), c + 3, r.saturating_sub(4)),
+        mouse(MouseEventKind::ScrollUp, 40, 12),
+        key(KeyCode::Char(':'), n),
+        key(KeyCode::Char('3'), n),
+        key(KeyCode::Enter, n),
+        key(KeyCode::Char('m'), n),
+        release(KeyCode::Char('m')),
+        key(KeyCode::Char('s'), n),
+        key(KeyCode::Char('j'), n),
+        Event::Paste("ignored".into()),
+    ]);
+    events
+}
+
+fn first_part() -> Vec<Event> {
+    let key = |c: KeyCode, m: KeyModifiers| Event::Key(KeyEvent::new(c, m));
+    let release = |c: KeyCode| Event::Key(KeyEvent::new_with_kind(c, KeyModifiers::NONE, KeyEventKind::Release));
     let n = KeyModifiers::NONE;
     vec![
         key(KeyCode::Char('1'), n),
@@ -145,35 +170,40 @@ fn session() -> Vec<Event> {
         key(KeyCode::Char('r'), n),
         key(KeyCode::Char('u'), n),
         key(KeyCode::Char('r'), KeyModifiers::CONTROL),
-        mouse(MouseEventKind::Down(MouseButton::Left), 50, 15),
-        mouse(MouseEventKind::Drag(MouseButton::Left), 55, 10),
-        mouse(MouseEventKind::Drag(MouseButton::Left), 58, 8),
-        mouse(MouseEventKind::Up(MouseButton::Left), 58, 8),
-        mouse(MouseEventKind::ScrollUp, 40, 12),
-        key(KeyCode::Char(':'), n),
-        key(KeyCode::Char('3'), n),
-        key(KeyCode::Enter, n),
-        key(KeyCode::Char('m'), n),
-        key(KeyCode::Char('s'), n),
-        key(KeyCode::Char('j'), n),
-        Event::Paste("ignored".into()),
     ]
+}
+
+fn run_events(events: Vec<Event>, size: (u16, u16)) -> App {
+    let mut app = App::new(scene(), None).unwrap();
+    let mut terminal = Terminal::new(TestBackend::new(size.0, size.1)).unwrap();
+    app::run(&mut terminal, &mut app, &mut events.into_iter(), &mut |_, _| {}).unwrap();
+    app
 }
 
 #[test]
 fn a_recorded_session_replays_to_the_same_final_state() {
     let size = (90, 26);
+    // Where vertex 20 is drawn after the first part of the session.
+    let probe = run_events(first_part(), size);
+    let grab = probe.viewport().unwrap().world_to_cell(probe.state().point(20)).expect("vertex 20 is on the canvas");
+
     // The session, recorded on its way into the editor's run loop.
     let mut app = App::new(scene(), None).unwrap();
     let mut terminal = Terminal::new(TestBackend::new(size.0, size.1)).unwrap();
-    let mut events = session().into_iter();
+    let mut events = session(grab).into_iter();
     let mut recorder = Recorder::new(Vec::new(), &mut events as &mut dyn EventSource, size, "the default scene").unwrap();
     app::run(&mut terminal, &mut app, &mut recorder, &mut |_, _| {}).unwrap();
     let text = String::from_utf8(recorder.finish().unwrap()).unwrap();
     let live = app.result_scene().to_json();
     assert!(text.starts_with("# flexcurve key script"), "{text}");
-    assert!(text.contains("@resize 90 26\n12kL<S-Tab>p<Hash><lt>\n@resize 100 30\n"), "{text}");
+    assert!(text.contains("@resize 90 26\n12kL<S-Tab>p<Hash><lt>\n@resize 100 30\nr"), "{text}");
+    assert!(text.contains(&format!("@mouse down {} {}\n", grab.0, grab.1)), "{text}");
     assert!(!text.contains("ignored"), "pastes are not recorded:\n{text}");
+    // The drag did move vertex 20 (so the mouse part of the comparison means something).
+    assert!(
+        (app.state().point(20) - probe.state().point(20)).norm() > 1e-3,
+        "the drag should have moved vertex 20"
+    );
 
     // Replayed from its text, starting at another size: the recorded
     // @resize puts it back.
