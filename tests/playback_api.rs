@@ -4,7 +4,7 @@
 use crossterm::event::{
     Event, KeyCode, KeyEvent, KeyEventKind, KeyModifiers, MouseButton, MouseEvent, MouseEventKind,
 };
-use flexcurve::app::{self, App, EventSource};
+use flexcurve::app::{self, App};
 use flexcurve::playback::record::Recorder;
 use flexcurve::playback::{self, PlaybackError, Pos};
 use ratatui::Terminal;
@@ -190,8 +190,7 @@ fn a_recorded_session_replays_to_the_same_final_state() {
     // The session, recorded on its way into the editor's run loop.
     let mut app = App::new(scene(), None).unwrap();
     let mut terminal = Terminal::new(TestBackend::new(size.0, size.1)).unwrap();
-    let mut events = session(grab).into_iter();
-    let mut recorder = Recorder::new(Vec::new(), &mut events as &mut dyn EventSource, size, "the default scene").unwrap();
+    let mut recorder = Recorder::new(Vec::new(), session(grab).into_iter(), size, "the built-in scene").unwrap();
     app::run(&mut terminal, &mut app, &mut recorder, &mut |_, _| {}).unwrap();
     let text = String::from_utf8(recorder.finish().unwrap()).unwrap();
     let live = app.result_scene().to_json();

@@ -12,8 +12,10 @@ use std::io::Read;
 use std::path::{Path, PathBuf};
 
 use super::{CliResult, fail};
+use crate::app;
+use crate::playback::record::BUILTIN;
 use crate::playback::{self, MAX_SIZE, PlaybackError};
-use crate::scene::{Scene, write_atomic};
+use crate::scene::{Scene, SceneError, write_atomic};
 
 /// The largest key-script file read (a script holds at most
 /// [`playback::script::MAX_STEPS`] steps; this leaves room for comments).
@@ -21,7 +23,7 @@ pub const MAX_SCRIPT_BYTES: u64 = 16 << 20;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The scene to start from.
+    /// The scene to start from (`@builtin`: the editor's built-in scene).
     pub scene: PathBuf,
     /// The key script (`-` for standard input). Notation: see the README.
     pub keys: PathBuf,
@@ -68,7 +70,16 @@ fn read_script(path: &Path) -> Result<String, Box<dyn std::error::Error>> {
 }
 
 pub fn run(args: &Args) -> CliResult {
-    let scene = Scene::load(&args.scene)?;
+    let scene = if args.scene == Path::new(BUILTIN) {
+        app::default_scene()
+    } else {
+        Scene::open(&args.scene)
+            .map_err(|e| match e {
+                SceneError::Io { .. } => fail(e.to_string()),
+                e => fail(format!("{}: {e}", args.scene.display())),
+            })?
+            .0
+    };
     let text = read_script(&args.keys)?;
     if args.svg.is_some() {
         // Refuse before replaying, so nothing is half-written.

@@ -29,31 +29,54 @@ pub fn counts(event: &Event) -> bool {
 }
 
 /// An event source that writes what it passes on.
-pub struct Recorder<'a, W: Write> {
-    inner: &'a mut dyn EventSource,
+pub struct Recorder<S: EventSource, W: Write> {
+    inner: S,
     out: W,
     formatter: Formatter,
     /// The first write error; recording stops there, editing goes on.
     error: Option<io::Error>,
 }
 
-impl<'a> Recorder<'a, io::BufWriter<std::fs::File>> {
+/// What a recording's header says it was recorded on, and how to replay it.
+pub fn describe(scene: Option<&Path>, keys: &Path) -> String {
+    let keys = keys.display();
+    match scene {
+        Some(p) => format!(
+            "{p}, as it was when recording started (a :w during the session rewrites it)\n\
+             replay: flexcurve play {p} {keys}",
+            p = p.display()
+        ),
+        None => format!("the built-in scene\nreplay: flexcurve play {BUILTIN} {keys}"),
+    }
+}
+
+/// The scene name that `flexcurve play` reads as the editor's built-in scene.
+pub const BUILTIN: &str = "@builtin";
+
+impl<S: EventSource> Recorder<S, io::BufWriter<std::fs::File>> {
+    /// Records an editor session on `scene` (None: the built-in scene) to
+    /// the file `keys`, starting at the terminal size `size`.
+    pub fn for_session(keys: &Path, scene: Option<&Path>, inner: S, size: (u16, u16)) -> io::Result<Self> {
+        Recorder::create(keys, inner, size, &describe(scene, keys))
+    }
+
     /// Creates (or truncates) the file and writes the script's header.
-    pub fn create(path: &Path, inner: &'a mut dyn EventSource, size: (u16, u16), scene: &str) -> io::Result<Self> {
+    pub fn create(path: &Path, inner: S, size: (u16, u16), scene: &str) -> io::Result<Self> {
         let file = std::fs::File::create(path)
             .map_err(|e| io::Error::new(e.kind(), format!("{}: {e}", path.display())))?;
         Recorder::new(io::BufWriter::new(file), inner, size, scene)
     }
 }
 
-impl<'a, W: Write> Recorder<'a, W> {
+impl<S: EventSource, W: Write> Recorder<S, W> {
     /// Writes the header (a comment naming the scene, and the terminal size
     /// as `@resize`) to `out`; then records every event read through it.
-    pub fn new(out: W, inner: &'a mut dyn EventSource, size: (u16, u16), scene: &str) -> io::Result<Self> {
+    /// `scene` says in the header what the session was recorded on.
+    pub fn new(out: W, inner: S, size: (u16, u16), scene: &str) -> io::Result<Self> {
         let mut r = Recorder { inner, out, formatter: Formatter::new(), error: None };
         let mut text = String::new();
         r.formatter.comment(
-            &format!("flexcurve key script recorded on {scene}\nreplay: flexcurve play SCENE.json THIS.keys"),
+            &format!("flexcurve key script recorded on {scene}"),
             &mut text,
         );
         r.formatter.push(&Step::Event(Event::Resize(size.0, size.1)), &mut text);
@@ -83,7 +106,7 @@ impl<'a, W: Write> Recorder<'a, W> {
     }
 }
 
-impl<W: Write> EventSource for Recorder<'_, W> {
+impl<S: EventSource, W: Write> EventSource for Recorder<S, W> {
     fn next_event(&mut self) -> io::Result<Option<Event>> {
         let event = self.inner.next_event()?;
         if let Some(e) = &event
