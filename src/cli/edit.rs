@@ -19,12 +19,17 @@ use ratatui::backend::CrosstermBackend;
 
 use super::CliResult;
 use crate::app::{self, App, EventSource};
+use crate::playback::record::Recorder;
 use crate::scene::Scene;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// Scene to edit (a built-in default scene when omitted).
     pub scene: Option<PathBuf>,
+    /// Record the session's input to this key script (replay it with
+    /// `flexcurve play`; notation in the README's "Key scripts").
+    #[arg(long, value_name = "FILE.keys")]
+    pub record: Option<PathBuf>,
 }
 
 pub fn run(args: &Args) -> CliResult {
@@ -36,12 +41,30 @@ pub fn run(args: &Args) -> CliResult {
     app.set_show_timing(true);
     app.set_monochrome(std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty()));
 
+    // The recording file is created before the terminal changes mode, so
+    // that a bad path is reported plainly.
+    let mut recorder = match &args.record {
+        Some(keys) => Some(
+            Recorder::for_session(keys, args.scene.as_deref(), TerminalEvents::default(), crossterm::terminal::size()?)
+                .map_err(|e| super::fail(format!("--record: {e}")))?,
+        ),
+        None => None,
+    };
+    let mut plain = TerminalEvents::default();
+    let events: &mut dyn EventSource = match recorder.as_mut() {
+        Some(r) => r,
+        None => &mut plain,
+    };
     let guard = TerminalGuard::enter()?;
     let mut terminal = Terminal::new(CrosstermBackend::new(BufWriter::new(io::stdout())))?;
-    let result = app::run(&mut terminal, &mut app, &mut TerminalEvents::default(), &mut |_, _| {});
+    let result = app::run(&mut terminal, &mut app, events, &mut |_, _| {});
     drop(terminal);
     drop(guard);
+    let recorded = recorder.map(|r| r.finish());
     result?;
+    if let Some(Err(e)) = recorded {
+        return Err(super::fail(format!("--record: the recording is incomplete: {e}")));
+    }
     Ok(())
 }
 
