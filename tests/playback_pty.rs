@@ -161,3 +161,59 @@ fn a_scene_file_opens_and_q_quits_at_once_when_nothing_changed() {
     assert!(status.success(), "exit status {status:?}");
     assert_restored(&s);
 }
+
+#[test]
+fn a_recorded_session_replays_to_the_state_it_saved() {
+    let dir = std::env::temp_dir().join(format!("flexcurve-pty-record-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let keys = dir.join("session.keys");
+    let saved = dir.join("saved.json");
+    let mut s = start(&["tests/scripts/closed.json", "--record", keys.to_str().unwrap()]);
+    s.wait_for("the closed curve", |sc| braille_cells(sc) >= 10);
+    // Keys, then a mouse drag in SGR encoding (1-based cells), as a
+    // terminal sends them: press on the selected vertex, drag, release.
+    s.send("6G2Kf");
+    s.wait_for("vertex 6 moved and the view fitted", |sc| {
+        sc.contents().contains("vertex 6 of 0-23  pins: x y") && find_marker(&sc.contents()).is_some()
+    });
+    let (col, row) = find_marker(&s.screen()).expect("the selected vertex's [ ] marker");
+    let before = s.screen();
+    s.send(&format!("\x1b[<0;{};{}M", col + 1, row + 1));
+    s.send(&format!("\x1b[<32;{};{}M", col + 4, row + 3));
+    s.send(&format!("\x1b[<0;{};{}m", col + 4, row + 3));
+    s.wait_for("the drag to redraw", |sc| sc.contents() != before);
+    s.send(&format!(":w {}\r", saved.display()));
+    s.wait_for("the save", |_| saved.exists());
+    s.send("q");
+    assert!(s.wait_exit().success());
+    assert_restored(&s);
+
+    let text = std::fs::read_to_string(&keys).unwrap();
+    assert!(text.starts_with("# flexcurve key script recorded on tests/scripts/closed.json"), "{text}");
+    assert!(text.contains(&format!("@resize {COLS} {ROWS}\n6G2Kf")), "{text}");
+    assert!(text.contains("@mouse down") && text.contains("@mouse up"), "{text}");
+    let live = std::fs::read_to_string(&saved).unwrap();
+    let scene = flexcurve::scene::Scene::load(std::path::Path::new("tests/scripts/closed.json")).unwrap();
+    std::fs::remove_file(&saved).unwrap();
+    // Replaying writes the same :w file again; the final state is the saved one.
+    let replay = flexcurve::playback::run(scene, text.as_str(), (COLS, ROWS)).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    let replayed = flexcurve::scene::Scene::load(&saved).unwrap();
+    let live = flexcurve::scene::Scene::parse(&live).unwrap();
+    assert_eq!(replayed.state, live.state, "the replay's :w must write the state the session saved\n{text}");
+    assert_eq!(replay.final_scene.state, live.state);
+    assert_ne!(live.state, flexcurve::scene::Scene::load(std::path::Path::new("tests/scripts/closed.json")).unwrap().state);
+}
+
+/// The cell inside the selected vertex's `[ ]` marker on the canvas (not
+/// in the three status lines at the bottom).
+fn find_marker(screen: &str) -> Option<(u16, u16)> {
+    for (row, line) in screen.lines().enumerate().take(ROWS as usize - 3) {
+        let chars: Vec<char> = line.chars().collect();
+        for c in 0..chars.len().saturating_sub(2) {
+            if chars[c] == '[' && chars[c + 2] == ']' && chars[c + 1] != ' ' && chars[c + 1].is_ascii_punctuation() {
+                return Some(((c + 1) as u16, row as u16));
+            }
+        }
+    }
+    None
+}
