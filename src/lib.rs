@@ -19,3 +19,5 @@ pub mod cli;
 pub mod playback;
 #[cfg(feature = "app")]
 pub mod app;
+#[cfg(feature = "app")]
+pub mod svg;

@@ -1,10 +1,63 @@
-//! `flexcurve export` (not implemented yet).
+//! `flexcurve export SCENE_OR_RESULT.json [-o OUT.svg] [--rest]
+//! [--polyline | --smooth] [--no-pins] [--levels K] [--corner-angle DEG]`:
+//! draws the curve as SVG: the deformed curve (the result's `state`, else the
+//! rest shape) as polyline and smooth path, pins marked, the rest shape on
+//! request. See [`crate::svg::export`].
+
+use std::path::PathBuf;
 
 use super::CliResult;
+use crate::scene::{Scene, write_atomic};
+use crate::svg::{ExportOptions, export};
 
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// The scene or result to draw.
+    pub scene: PathBuf,
+    /// Where to write the SVG (standard output when omitted).
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+    /// Also draw the rest shape (dashed grey).
+    #[arg(long)]
+    pub rest: bool,
+    /// Draw only the polyline of the vertices.
+    #[arg(long, conflicts_with = "smooth")]
+    pub polyline: bool,
+    /// Draw only the smooth (subdivided) curve.
+    #[arg(long)]
+    pub smooth: bool,
+    /// Leave out the pin markers.
+    #[arg(long)]
+    pub no_pins: bool,
+    /// Subdivision levels of the smooth curve (each doubles the segments).
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(0..=8))]
+    pub levels: u32,
+    /// Vertices where the rest curve turns by more than this many degrees
+    /// stay sharp corners of the smooth curve.
+    #[arg(long, default_value_t = 30.0)]
+    pub corner_angle: f64,
+}
 
-pub fn run(_args: &Args) -> CliResult {
-    Err(super::fail("`flexcurve export` is not implemented yet"))
+pub fn run(args: &Args) -> CliResult {
+    let (_, loaded) = Scene::open(&args.scene)
+        .map_err(|e| super::fail(format!("{}: {e}", args.scene.display())))?;
+    if !(args.corner_angle.is_finite() && args.corner_angle >= 0.0) {
+        return Err(super::fail(
+            "--corner-angle must be a non-negative number of degrees",
+        ));
+    }
+    let options = ExportOptions {
+        polyline: !args.smooth,
+        smooth: !args.polyline,
+        rest: args.rest,
+        pins: !args.no_pins,
+        levels: args.levels,
+        corner_angle: args.corner_angle.to_radians(),
+    };
+    let svg = export(&loaded.problem, &loaded.state, &options);
+    match &args.out {
+        Some(path) => write_atomic(path, svg.as_bytes())?,
+        None => print!("{svg}"),
+    }
+    Ok(())
 }
