@@ -7,7 +7,7 @@
 //! (`@snapshot NAME`), the final screen and the final scene (the core's
 //! result format, with `state` and `report`), ready for insta:
 //!
-//! ```no_run
+//! ```
 //! use flexcurve::{app, playback};
 //! let out = playback::run(app::default_scene(), "5l @snapshot moved\n10k", (80, 24)).unwrap();
 //! for (name, screen) in &out.frames {
