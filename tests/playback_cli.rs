@@ -101,8 +101,24 @@ fn a_failed_play_writes_nothing() {
     let _ = std::fs::remove_file(&out_path);
     let keys = tmp("quits-early.keys");
     std::fs::write(&keys, ":q!<CR>\nj\n").unwrap();
-    let out = bin().args(["play", SCENE]).arg(&keys).arg("--out").arg(&out_path).output().unwrap();
+    let svg_path = tmp("never.svg");
+    let _ = std::fs::remove_file(&svg_path);
+    let out =
+        bin().args(["play", SCENE]).arg(&keys).arg("--out").arg(&out_path).arg("--svg").arg(&svg_path).output().unwrap();
     assert!(!out.status.success());
+    assert!(!svg_path.exists());
     assert!(String::from_utf8_lossy(&out.stderr).contains("quit"), "{}", String::from_utf8_lossy(&out.stderr));
     assert!(!out_path.exists());
+}
+
+#[test]
+fn svg_is_the_final_curve_as_export_draws_it_and_deterministic() {
+    let (a, b, result, exported) = (tmp("a.svg"), tmp("b.svg"), tmp("r.json"), tmp("e.svg"));
+    ok(bin().args(["play", SCENE, KEYS, "--svg"]).arg(&a).arg("--out").arg(&result).output().unwrap());
+    ok(bin().args(["play", SCENE, KEYS, "--svg"]).arg(&b).arg("--screen").output().unwrap());
+    let (sa, sb) = (std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    assert_eq!(sa, sb, "two runs must write identical SVG");
+    ok(bin().arg("export").arg(&result).arg("-o").arg(&exported).output().unwrap());
+    assert_eq!(sa, std::fs::read(&exported).unwrap(), "play --svg draws what export draws of the result");
+    assert!(String::from_utf8(sa).unwrap().contains("<svg"));
 }

@@ -5,8 +5,8 @@
 //! Outputs: the final scene (the core's result format, with `state` and
 //! `report`) is written atomically to `--out`; without `--out` it goes to
 //! standard output, unless `--screen` is given, in which case standard
-//! output gets the final screen as text instead. The same inputs give
-//! byte-identical outputs.
+//! output gets the final screen as text instead. `--svg` also writes the
+//! final curve as SVG. The same inputs give byte-identical outputs.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -16,6 +16,7 @@ use crate::app;
 use crate::playback::record::BUILTIN;
 use crate::playback::{self, MAX_SIZE, PlaybackError};
 use crate::scene::{Scene, SceneError, write_atomic};
+use crate::svg;
 
 /// The largest key-script file read (a script holds at most
 /// [`playback::script::MAX_STEPS`] steps; this leaves room for comments).
@@ -34,7 +35,8 @@ pub struct Args {
     /// --screen is not given).
     #[arg(long, short)]
     pub out: Option<PathBuf>,
-    /// Also write the final curve as SVG.
+    /// Also write the final curve as SVG (as `flexcurve export` draws it
+    /// with its default options).
     #[arg(long)]
     pub svg: Option<PathBuf>,
     /// Print the final screen as text on standard output.
@@ -81,16 +83,23 @@ pub fn run(args: &Args) -> CliResult {
             .0
     };
     let text = read_script(&args.keys)?;
-    if args.svg.is_some() {
-        // Refuse before replaying, so nothing is half-written.
-        return Err(fail("--svg is not available yet: the SVG exporter (src/svg) has not landed"));
-    }
     let out = playback::run(scene, text.as_str(), args.size).map_err(|e| match e {
         PlaybackError::Script(e) => fail(format!("{}: {e}", args.keys.display())),
         PlaybackError::Scene(e) => fail(format!("{}: {e}", args.scene.display())),
         e => fail(format!("{}: {e}", args.keys.display())),
     })?;
     let json = out.final_scene.to_json();
+    // Everything is computed before anything is written.
+    let svg = match &args.svg {
+        Some(_) => {
+            let loaded = out.final_scene.build().map_err(|e| fail(format!("the final scene: {e}")))?;
+            Some(svg::export(&loaded.problem, &loaded.state, &svg::ExportOptions::default()))
+        }
+        None => None,
+    };
+    if let (Some(path), Some(svg)) = (&args.svg, &svg) {
+        write_atomic(path, svg.as_bytes())?;
+    }
     match &args.out {
         Some(path) => write_atomic(path, json.as_bytes())?,
         None if !args.screen => print!("{json}"),
