@@ -26,13 +26,13 @@ struct Session {
     /// Everything the editor wrote, and the emulated screen.
     output: Arc<Mutex<(Vec<u8>, vt100::Parser)>>,
     /// Line settings of the pty before the editor started.
-    termios_before: (u32, u32, u32),
+    termios_before: (u64, u64, u64),
 }
 
 /// The pty's line settings (local, input, output flags): raw mode changes them.
-fn termios_flags(master: &dyn portable_pty::MasterPty) -> (u32, u32, u32) {
+fn termios_flags(master: &dyn portable_pty::MasterPty) -> (u64, u64, u64) {
     let t = master.get_termios().expect("termios of the pty");
-    (t.local_flags.bits() as u32, t.input_flags.bits() as u32, t.output_flags.bits() as u32)
+    (t.local_flags.bits() as u64, t.input_flags.bits() as u64, t.output_flags.bits() as u64)
 }
 
 fn start(args: &[&str]) -> Session {
@@ -108,7 +108,7 @@ impl Session {
         }
     }
 
-    fn termios_now(&self) -> (u32, u32, u32) {
+    fn termios_now(&self) -> (u64, u64, u64) {
         termios_flags(&*self.master)
     }
 }
