@@ -343,7 +343,7 @@ pub fn export(problem: &Problem, state: &State, options: &ExportOptions) -> Stri
             }
             let _ = writeln!(
                 s,
-                "    <path id=\"vertices\" d=\"{d}\" stroke=\"#2b6cb0\" stroke-width=\"{}\" stroke-linecap=\"round\"/>",
+                "    <path id=\"vertices\" d=\"{d}\" fill=\"none\" stroke=\"#2b6cb0\" stroke-width=\"{}\" stroke-linecap=\"round\"/>",
                 f.num(2.5 * width.max(0.5 * stroke))
             );
         }
