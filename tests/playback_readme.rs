@@ -118,9 +118,9 @@ fn lifting_the_free_end() {
     let script = "@snapshot start\n5k\n@snapshot lifted";
     let out = playback::run(app::default_scene(), script, (80, 24)).unwrap();
     for (name, screen) in &out.frames {
-        insta::assert_snapshot!(name.as_str(), screen);
+        insta::assert_snapshot!(name.as_str(), playback::stable_screen(screen));
     }
-    // Floats rounded, so the snapshot does not depend on the platform's last bits.
-    insta::assert_snapshot!("state", playback::rounded_json(&out.final_scene, 6));
+    // Floats rounded and Newton counts masked: stable across platforms.
+    insta::assert_snapshot!("state", playback::stable_state(&out.final_scene));
 }
 // README example ends

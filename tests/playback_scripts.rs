@@ -5,6 +5,11 @@
 //! screen is an insta snapshot `screen-NAME`, and the final scene, floats
 //! rounded to 6 decimals, is the snapshot `state`.
 //!
+//! Newton iteration and substep counts are masked (`· _ it ·` on the
+//! screen, `"(masked)"` in the state): they depend on the solver's tuning and
+//! on the platform's floating point, while the snapshots are about the
+//! equilibrium and the screen, which the rounding keeps stable.
+//!
 //! After an intended change of the editor's look or behaviour, review and
 //! accept the new snapshots (`cargo insta review`, or
 //! `INSTA_UPDATE=always cargo test --test playback_scripts` and read the diff).
@@ -30,9 +35,9 @@ fn play(path: &Path, scene: Scene, prefix: &str) {
     assert!(!out.frames.is_empty(), "{}: a test script should take at least one @snapshot", path.display());
     insta::with_settings!({ omit_expression => true, description => relative(path) }, {
         for (name, screen) in &out.frames {
-            insta::assert_snapshot!(format!("{prefix}screen-{name}"), screen);
+            insta::assert_snapshot!(format!("{prefix}screen-{name}"), playback::stable_screen(screen));
         }
-        insta::assert_snapshot!(format!("{prefix}state"), playback::rounded_json(&out.final_scene, 6));
+        insta::assert_snapshot!(format!("{prefix}state"), playback::stable_state(&out.final_scene));
     });
 }
 

@@ -13,7 +13,7 @@
 //! for (name, screen) in &out.frames {
 //!     println!("{name}:\n{screen}");
 //! }
-//! println!("{}", playback::rounded_json(&out.final_scene, 6));
+//! println!("{}", playback::stable_state(&out.final_scene));
 //! ```
 //!
 //! Playback is deterministic: the editor's solve timings are not shown, and
@@ -232,5 +232,70 @@ pub fn rounded_json(scene: &Scene, decimals: u32) -> String {
             s.push('\n');
             s
         }
+    }
+}
+
+/// A screen for a snapshot: the status line's Newton iteration count
+/// (`· 13 it ·`) masked as `· __ it ·`, same width. The count depends on
+/// the solver's tuning and on the platform's floating point; the curve and
+/// the rest of the screen do not (the editor rounds what it prints).
+pub fn stable_screen(screen: &str) -> String {
+    let mut out = String::with_capacity(screen.len());
+    for line in screen.split_inclusive('\n') {
+        let mut line = line.to_string();
+        if let Some(end) = line.find(" it \u{b7} ").or_else(|| line.trim_end().strip_suffix(" it").map(str::len)) {
+            let digits = line[..end].chars().rev().take_while(char::is_ascii_digit).count();
+            if digits > 0 && line[..end - digits].ends_with("\u{b7} ") {
+                line.replace_range(end - digits..end, &"_".repeat(digits));
+            }
+        }
+        out.push_str(&line);
+    }
+    out
+}
+
+/// A scene for a snapshot: floats rounded to 6 decimals ([`rounded_json`])
+/// and the report's `iterations` and `substeps` masked as `"(masked)"`
+/// (see [`stable_screen`] for why). The result is for comparing, not for
+/// reading back as a scene.
+pub fn stable_state(scene: &Scene) -> String {
+    let mut text = rounded_json(scene, 6);
+    for key in ["\"iterations\": ", "\"substeps\": "] {
+        let mut from = 0;
+        while let Some(i) = text[from..].find(key) {
+            let start = from + i + key.len();
+            let digits = text[start..].chars().take_while(char::is_ascii_digit).count();
+            text.replace_range(start..start + digits, "\"(masked)\"");
+            from = start;
+        }
+    }
+    text
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stable_screen_masks_only_the_iteration_count() {
+        let text = "a \u{b7} length 10.4 \u{b7} 13 it \u{b7} res <1e-8\nnext 5 it \u{b7} x\nm \u{b7} 7 it\n";
+        assert_eq!(
+            stable_screen(text),
+            "a \u{b7} length 10.4 \u{b7} __ it \u{b7} res <1e-8\nnext 5 it \u{b7} x\nm \u{b7} _ it\n"
+        );
+    }
+
+    #[test]
+    fn stable_state_masks_the_counts_in_both_layouts() {
+        let mut scene = crate::app::default_scene();
+        let out = run(scene.clone(), "3k", (80, 24)).unwrap();
+        let masked = stable_state(&out.final_scene);
+        assert!(masked.contains("\"iterations\": \"(masked)\""), "{masked}");
+        assert!(masked.contains("\"substeps\": \"(masked)\""), "{masked}");
+        assert!(masked.contains("\"converged\": true"), "{masked}");
+        scene.curve.points.as_mut().expect("the built-in scene lists its points").truncate(2);
+        let short = run(scene, "", (80, 24)).unwrap();
+        let masked = stable_state(&short.final_scene);
+        assert!(!masked.contains("\"iterations\": 1") && masked.contains("(masked)"), "{masked}");
     }
 }
