@@ -171,7 +171,11 @@ pub struct Factor {
 }
 
 /// Inverse of a symmetric 3x3 block, counting its negative eigenvalues.
-fn invert_pivot(d: &Matrix3<f64>, scale: f64) -> Option<(Matrix3<f64>, usize, Option<Vector3<f64>>)> {
+/// With `modify`, negative eigenvalues are replaced by their magnitude (a
+/// modified Cholesky in the spirit of Gill and Murray): the factor is then of
+/// a positive definite matrix close to the tangent, whose Newton step is a
+/// descent direction, while the count still reports the true inertia.
+fn invert_pivot(d: &Matrix3<f64>, scale: f64, modify: bool) -> Option<(Matrix3<f64>, usize, Option<Vector3<f64>>)> {
     if let Some(ch) = d.cholesky() {
         return Some((ch.inverse(), 0, None));
     }
@@ -194,14 +198,26 @@ fn invert_pivot(d: &Matrix3<f64>, scale: f64) -> Option<(Matrix3<f64>, usize, Op
     let mut inv = Matrix3::zeros();
     for k in 0..3 {
         let v = eig.eigenvectors.column(k);
-        inv += v * v.transpose() / eig.eigenvalues[k];
+        let lam = eig.eigenvalues[k];
+        inv += v * v.transpose() / if modify { lam.abs() } else { lam };
     }
     Some((inv, negative, most_negative.map(|(_, v)| v)))
 }
 
 impl Factor {
-    /// Factors `k` (reusing this factor's storage).
+    /// Factors `k` (reusing this factor's storage) as an exact, possibly
+    /// indefinite `L D L^T`.
     pub fn factor(&mut self, k: &BlockTridiag) -> Result<(), SingularBlock> {
+        self.factor_with(k, false)
+    }
+
+    /// Factors `k`, replacing negative pivot eigenvalues by their magnitude
+    /// (see [`invert_pivot`]); `negative` still counts the true ones.
+    pub fn factor_modified(&mut self, k: &BlockTridiag) -> Result<(), SingularBlock> {
+        self.factor_with(k, true)
+    }
+
+    fn factor_with(&mut self, k: &BlockTridiag, modify: bool) -> Result<(), SingularBlock> {
         let n = k.n();
         let closed = k.corner.is_some();
         let m = if closed { n - 1 } else { n };
@@ -224,7 +240,7 @@ impl Factor {
 
         let mut d = k.diag[0];
         for i in 0..m {
-            let (dinv, neg, vec) = invert_pivot(&d, scale).ok_or(SingularBlock { vertex: i })?;
+            let (dinv, neg, vec) = invert_pivot(&d, scale, modify).ok_or(SingularBlock { vertex: i })?;
             self.note_negative(i, neg, vec);
             self.dinv.push(dinv);
             if i + 1 < m {
@@ -246,7 +262,7 @@ impl Factor {
         }
         if closed {
             d_border = 0.5 * (d_border + d_border.transpose());
-            let (dinv, neg, vec) = invert_pivot(&d_border, scale).ok_or(SingularBlock { vertex: n - 1 })?;
+            let (dinv, neg, vec) = invert_pivot(&d_border, scale, modify).ok_or(SingularBlock { vertex: n - 1 })?;
             self.note_negative(n - 1, neg, vec);
             self.dinv.push(dinv);
         }

@@ -58,7 +58,7 @@ impl Default for SolverOptions {
     fn default() -> Self {
         SolverOptions {
             max_iterations: 60,
-            tolerance: 1e-10,
+            tolerance: 1e-9,
             max_substeps: 4000,
             max_rotation_step: 0.5,
             max_move_step: 0.1,
@@ -156,6 +156,9 @@ pub struct Solver {
     factor: Factor,
     grad: Vec<f64>,
     gabs: Vec<f64>,
+    /// `sum_j |K_ij| |q_j|`: the forces a round-off change of the stored
+    /// unknowns can cause, the floor below which no residual can be pushed.
+    kabs: Vec<f64>,
 }
 
 /// Energy, residual and its scale at one configuration.
@@ -189,6 +192,7 @@ impl Solver {
             factor: Factor::default(),
             grad: vec![0.0; 3 * n],
             gabs: vec![0.0; 3 * n],
+            kabs: vec![0.0; 3 * n],
         })
     }
 
@@ -288,6 +292,7 @@ impl Solver {
         self.gabs.iter_mut().for_each(|g| *g = 0.0);
         if hessian {
             self.k.fill_zero();
+            self.kabs.iter_mut().for_each(|g| *g = 0.0);
         }
         let mut energy = 0.0;
         for (e, &(a, b)) in self.elements.iter().zip(&self.pairs) {
@@ -303,6 +308,11 @@ impl Solver {
             }
             if hessian {
                 self.k.add_element(a, b, &ev.hess);
+                for i in 0..6 {
+                    let row: f64 = (0..6).map(|j| ev.hess[(i, j)].abs() * qe[j].abs()).sum();
+                    let dof = if i < 3 { 3 * a + i } else { 3 * b + i - 3 };
+                    self.kabs[dof] += row;
+                }
             }
         }
         energy
@@ -323,7 +333,7 @@ impl Solver {
             r[i] = self.grad[i] - f[i];
             let a = r[i].abs();
             max_abs = max_abs.max(a);
-            if !(a <= tol * (self.gabs[i] + f[i].abs()) + atol) {
+            if !(a <= tol * (self.gabs[i] + f[i].abs()) + 8.0 * f64::EPSILON * self.kabs[i] + atol) {
                 converged = false;
             }
         }
@@ -597,7 +607,7 @@ impl Solver {
         let mut rhs: Vec<f64> = (0..n3).map(|i| if fixed[i] { 0.0 } else { -(r[i] + kdc[i]) }).collect();
         let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
         self.k.apply_dirichlet(fixed, scale);
-        if self.factor.factor(&self.k).is_ok() && self.factor.is_positive_definite() {
+        if self.factor.factor_modified(&self.k).is_ok() {
             report.iterations += 1;
             self.factor.solve_in_place(&mut rhs);
             let max_rot = (0..self.n).filter(|v| !fixed[3 * v + 2]).map(|v| rhs[3 * v + 2].abs()).fold(0.0, f64::max);
@@ -654,6 +664,9 @@ impl Solver {
             }
             let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
             let converged = res.converged;
+            if std::env::var_os("FLEXCURVE_TRACE").is_some() {
+                eprintln!("newton: residual {:.3e} potential {:.12e} converged {converged} neg {}", res.max_abs, res.potential, negative_dir.is_some());
+            }
             if converged && factored && negative_dir.is_none() {
                 return Ok(());
             }
@@ -662,11 +675,12 @@ impl Solver {
             report.iterations += 1;
             factored = true;
             negative_dir = None;
-            let mut ok = match self.factor.factor(&self.k) {
-                Ok(()) if self.factor.is_positive_definite() => true,
+            let mut ok = match self.factor.factor_modified(&self.k) {
                 Ok(()) => {
-                    negative_dir = self.factor.negative_direction();
-                    false
+                    if !self.factor.is_positive_definite() {
+                        negative_dir = self.factor.negative_direction();
+                    }
+                    true
                 }
                 Err(_) => false,
             };
@@ -691,7 +705,7 @@ impl Solver {
                     return Err(SolveError::Singular { vertex: 0 });
                 }
                 tangent.shift_diagonal(fixed, shift, 1e-8 * scale);
-                ok = self.factor.factor(&tangent).is_ok() && self.factor.is_positive_definite();
+                ok = self.factor.factor_modified(&tangent).is_ok();
                 shift *= 10.0;
                 if !ok {
                     tangent = self.k.clone();
@@ -710,12 +724,29 @@ impl Solver {
             for i in 0..n3 {
                 step[i] = if fixed[i] { 0.0 } else { step[i] + work[i] };
             }
+            if step.iter().any(|v| !v.is_finite()) {
+                // The factorisation broke down (overflow): fall back to a
+                // scaled steepest descent step.
+                let dscale = self.k.max_diag().max(f64::MIN_POSITIVE);
+                for i in 0..n3 {
+                    step[i] = if fixed[i] { 0.0 } else { -r[i] / dscale };
+                }
+            }
             // Cap rotations per iteration so that no relative rotation jumps a turn.
             let max_rot = (0..self.n).map(|v| step[3 * v + 2].abs()).fold(0.0, f64::max);
             let cap = if self.model == ModelKind::Linear { f64::INFINITY } else { 0.5 };
             if max_rot > cap {
                 let s = cap / max_rot;
                 step.iter_mut().for_each(|v| *v *= s);
+            }
+            // A step below the resolution of the stored unknowns changes nothing.
+            let negligible = (0..n3).all(|i| step[i].abs() <= 4.0 * f64::EPSILON * q[i].abs().max(1e-300));
+            if negligible {
+                let near = (0..n3).all(|i| fixed[i] || r[i].abs() <= 1e-7 * (self.gabs[i] + f[i].abs()) + 1e-10 * self.force_scale);
+                if near {
+                    return Ok(());
+                }
+                return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
             }
             let slope: f64 = r.iter().zip(&step).map(|(a, b)| a * b).sum();
             let slack = 1e-13 * (res.potential.abs() + energy.abs()) + 1e-300;
@@ -726,14 +757,28 @@ impl Solver {
                     trial[i] = q[i] + alpha * step[i];
                 }
                 let p = self.potential(&trial, f);
-                if p.is_finite() && p <= res.potential + 1e-4 * alpha * slope + slack {
+                if p.is_finite() && p <= res.potential + 1e-4 * alpha * slope {
                     accepted = true;
                     break;
                 }
+                // Energy flat to round-off: judge the step by the residual.
+                if p.is_finite() && p <= res.potential + slack {
+                    let e = self.assemble(&trial, false);
+                    let rt = self.residual(e, &trial, f, fixed, &mut work);
+                    if rt.max_abs < (1.0 - 1e-4 * alpha) * res.max_abs {
+                        accepted = true;
+                        break;
+                    }
+                }
                 alpha *= 0.5;
+            }
+            if std::env::var_os("FLEXCURVE_TRACE").is_some() {
+                eprintln!("  step: alpha {alpha:.3e} shift {shift:.1e} max_rot {max_rot:.3e} slope {slope:.3e}");
             }
             if !accepted {
                 // Round-off floor: accept if already nearly converged.
+                let energy = self.assemble(q, false);
+                let res = self.residual(energy, q, f, fixed, &mut r);
                 let near = (0..n3).all(|i| fixed[i] || r[i].abs() <= 1e-7 * (self.gabs[i] + f[i].abs()) + 1e-10 * self.force_scale);
                 if near {
                     return Ok(());

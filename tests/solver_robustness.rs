@@ -1,0 +1,301 @@
+//! Robustness of the equilibrium search: huge drags in one step, loops,
+//! buckling into the stable branch, free rigid motions, exact constraints,
+//! failures as values, ill-conditioned long chains, snap-through.
+
+mod support;
+
+use flexcurve::model::{Constraints, Curve, Dof, Load, Material, ModelError, ModelKind, Point, State, Vector};
+use flexcurve::solver::{SolveError, Solver, SolverOptions, Step};
+use std::f64::consts::TAU;
+use support::{clamp, straight};
+
+fn step<'a>(from: &'a State, constraints: &'a Constraints) -> Step<'a> {
+    Step { from, from_loads: &[], constraints, loads: &[] }
+}
+
+fn max_residual_free(solver: &mut Solver, st: &State, cons: &Constraints) -> f64 {
+    let g = solver.internal_forces(st.as_slice());
+    g.iter()
+        .enumerate()
+        .filter(|(i, _)| !cons.is_set(i / 3, [Dof::X, Dof::Y, Dof::Theta][i % 3]))
+        .map(|(_, v)| v.abs())
+        .fold(0.0, f64::max)
+}
+
+/// The free end of a straight clamped 100-vertex curve moved by the curve's
+/// full length in ONE solve converges, to the same equilibrium as the same
+/// drag made in 50 small steps; constraints hold exactly.
+#[test]
+fn full_length_drag_in_one_step_converges() {
+    let n = 100;
+    let curve = straight(n, 1.0);
+    let len = curve.length();
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    let target = Point::new(len * 0.3, len * 0.9);
+    cons.set(n - 1, Dof::X, target.x);
+    cons.set(n - 1, Dof::Y, target.y);
+    let rest = State::rest(&curve);
+    let one = solver.solve(step(&rest, &cons)).expect("one-step drag converges");
+    assert!(one.report.converged);
+    assert_eq!(one.state.point(n - 1), target, "prescribed position must hold exactly");
+    assert_eq!(one.state.point(0), Point::new(0.0, 0.0));
+    assert_eq!(one.state.theta(0), 0.0);
+    assert!(max_residual_free(&mut solver, &one.state, &cons) < 1e-8);
+
+    let mut st = rest.clone();
+    let start = Point::new(len, 0.0);
+    for k in 1..=50 {
+        let t = k as f64 / 50.0;
+        let mut c = Constraints::new();
+        clamp(&mut c, &curve, 0);
+        c.set(n - 1, Dof::X, start.x + t * (target.x - start.x));
+        c.set(n - 1, Dof::Y, start.y + t * (target.y - start.y));
+        st = solver.solve(step(&st, &c)).expect("small steps converge").state;
+    }
+    let diff = (0..n).map(|i| (st.point(i) - one.state.point(i)).norm()).fold(0.0, f64::max);
+    assert!(diff < 1e-6 * len, "one-step and incremental drags differ by {diff}");
+    // a stable equilibrium, and the rod kept its length
+    assert_eq!(solver.negative_eigenvalues(&one.state, &cons), Ok(0));
+    assert!((solver.rod_length(&one.state) - len).abs() < 1e-2 * len);
+}
+
+/// Pushing the free end of a straight clamped curve toward its clamp buckles
+/// it sideways (Euler): it never shortens like a spring, and the result is a
+/// minimum of the energy, not the straight saddle.
+#[test]
+fn pushing_toward_the_clamp_buckles_sideways() {
+    let n = 41;
+    let curve = straight(n, 0.25);
+    let len = curve.length();
+    // A slender rod (EA / EI = 100 per unit length squared): buckling needs
+    // an axial strain of P_cr / EA = 0.2%, so a spring-like shortening of 20%
+    // would show plainly.
+    let mat = Material { a: 100.0, ..Material::default() };
+    for model in [ModelKind::Nonlinear, ModelKind::Corotational] {
+        let mut solver = Solver::new(&curve, &mat, model).unwrap();
+        let mut cons = Constraints::new();
+        clamp(&mut cons, &curve, 0);
+        cons.set(n - 1, Dof::X, 0.8 * len);
+        cons.set(n - 1, Dof::Y, 0.0);
+        let rest = State::rest(&curve);
+        let eq = solver.solve(step(&rest, &cons)).expect("buckling converges");
+        let sway = (0..n).map(|i| eq.state.point(i).y.abs()).fold(0.0, f64::max);
+        assert!(sway > 0.2 * len, "{model:?}: the column must buckle sideways (max |y| = {sway})");
+        assert!((solver.rod_length(&eq.state) - len).abs() < 0.01 * len, "{model:?}: length must be kept");
+        assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "{model:?}: stable equilibrium");
+        assert!(eq.report.escapes >= 1, "the straight compressed state is a saddle that must be left");
+    }
+}
+
+/// A prescribed rotation of 4 pi at the free end of a clamped curve whose end
+/// is also dragged in a circle ties loops (the paper's figure 3): every step
+/// converges and the rotation passes 2 pi without a jump.
+#[test]
+fn twisting_and_circular_drags_tie_loops() {
+    let n = 120;
+    let curve = straight(n, 0.25);
+    let len = curve.length();
+    let mat = Material { a: 100.0, ..Material::default() };
+    let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+    let mut st = State::rest(&curve);
+    let steps = 64;
+    for k in 1..=steps {
+        let t = k as f64 / steps as f64;
+        let mut c = Constraints::new();
+        clamp(&mut c, &curve, 0);
+        let ang = TAU * t;
+        let centre = Point::new(0.45 * len, 0.0);
+        let r = 0.15 * len;
+        c.set(n - 1, Dof::X, centre.x + r * ang.cos());
+        c.set(n - 1, Dof::Y, centre.y + r * ang.sin());
+        c.set(n - 1, Dof::Theta, 2.0 * TAU * t);
+        st = solver.solve(step(&st, &c)).unwrap_or_else(|e| panic!("step {k}: {e}")).state;
+        assert!(max_residual_free(&mut solver, &st, &c) < 1e-7);
+    }
+    assert_eq!(st.theta(n - 1), 2.0 * TAU);
+    eprintln!("loops: rod length {} of {len}", solver.rod_length(&st));
+    assert!((solver.rod_length(&st) - len).abs() < 0.01 * len);
+}
+
+/// Knots pulled tight (the paper's figure 6): the co-rotational model without
+/// the correction lets the bent segments' rods grow, the nonlinear one keeps
+/// the rod's length.
+#[test]
+fn nonlinear_keeps_the_length_of_a_knotted_curve_corotational_does_not() {
+    let n = 20;
+    let curve = straight(n, 1.5);
+    let len = curve.length();
+    let mut growth = Vec::new();
+    let mat = Material { a: 100.0, ..Material::default() };
+    for model in [ModelKind::Nonlinear, ModelKind::Corotational] {
+        let mut solver = Solver::new(&curve, &mat, model).unwrap();
+        let mut st = State::rest(&curve);
+        // twist both ends by a full turn each while bringing them together,
+        // then pull them apart again
+        for k in 1..=40 {
+            let t = k as f64 / 40.0;
+            let gap = if t < 0.5 { len * (1.0 - 1.2 * t) } else { len * (0.4 + 0.6 * (t - 0.5)) };
+            let mut c = Constraints::new();
+            c.set(0, Dof::X, 0.0);
+            c.set(0, Dof::Y, 0.0);
+            c.set(0, Dof::Theta, -TAU * t.min(0.5) * 2.0);
+            c.set(n - 1, Dof::X, gap);
+            c.set(n - 1, Dof::Y, 0.0);
+            c.set(n - 1, Dof::Theta, TAU * t.min(0.5) * 2.0);
+            st = solver.solve(step(&st, &c)).unwrap_or_else(|e| panic!("{model:?} step {k}: {e}")).state;
+        }
+        growth.push(solver.rod_length(&st) / len - 1.0);
+    }
+    eprintln!("rod length growth {growth:?}");
+    assert!(growth[0].abs() < 0.01, "nonlinear rod length changed by {:.2}%", 100.0 * growth[0]);
+    assert!(growth[1] > 0.03, "corotational rod should grow markedly, grew {:.2}%", 100.0 * growth[1]);
+}
+
+/// Only the dragged vertex held: the rotation about it is free. The solve
+/// still succeeds, stays where the curve was, and the curve moves rigidly.
+#[test]
+fn free_rigid_motions_do_not_fail() {
+    for closed in [false, true] {
+        let pts: Vec<Point> = if closed {
+            (0..12).map(|i| Point::new((i as f64 * TAU / 12.0).cos(), (i as f64 * TAU / 12.0).sin())).collect()
+        } else {
+            (0..12).map(|i| Point::new(i as f64, 0.0)).collect()
+        };
+        let curve = Curve::new(pts, closed).unwrap();
+        let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+        let rest = State::rest(&curve);
+        let mut c = Constraints::new();
+        let p = curve.points()[5];
+        c.set(5, Dof::X, p.x + 3.0);
+        c.set(5, Dof::Y, p.y - 1.0);
+        let eq = solver.solve(step(&rest, &c)).expect("free rotation must not fail");
+        for i in 0..12 {
+            let moved = curve.points()[i] + Vector::new(3.0, -1.0);
+            assert!((eq.state.point(i) - moved).norm() < 1e-9, "closed={closed}: vertex {i} should translate rigidly");
+            assert!(eq.state.theta(i).abs() < 1e-9);
+        }
+        // no constraint at all: nothing moves, nothing fails
+        let none = Constraints::new();
+        let eq = solver.solve(step(&rest, &none)).expect("unconstrained rest state is an equilibrium");
+        assert_eq!(eq.state, rest);
+    }
+}
+
+/// Loads that push along a free rigid motion have no equilibrium: refused
+/// with a reason, not a NaN.
+#[test]
+fn unbalanced_loads_are_refused() {
+    let curve = straight(5, 1.0);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let rest = State::rest(&curve);
+    let cons = Constraints::new();
+    let loads = [Load { vertex: 4, force: Vector::new(1.0, 0.0), moment: 0.0 }];
+    let err = solver.solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &loads }).unwrap_err();
+    assert_eq!(err, SolveError::Unbalanced { motion: "translation" });
+    assert!(err.to_string().contains("free rigid translation"));
+}
+
+/// Failures are values: invalid input is named, a solve that cannot converge
+/// says so with its iterations and residual, and never yields NaN.
+#[test]
+fn failures_are_values() {
+    let curve = straight(10, 1.0);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let rest = State::rest(&curve);
+    let mut c = Constraints::new();
+    c.set(20, Dof::X, 1.0);
+    assert!(matches!(
+        solver.solve(step(&rest, &c)),
+        Err(SolveError::Invalid(ModelError::VertexOutOfRange { vertex: 20, .. }))
+    ));
+    let mut c = Constraints::new();
+    c.set(3, Dof::Y, f64::NAN);
+    assert!(matches!(solver.solve(step(&rest, &c)), Err(SolveError::Invalid(ModelError::NonFinite { .. }))));
+
+    solver.options = SolverOptions { max_iterations: 1, max_substeps: 3, ..SolverOptions::default() };
+    let mut c = Constraints::new();
+    clamp(&mut c, &curve, 0);
+    c.set(9, Dof::X, -5.0);
+    c.set(9, Dof::Y, 7.0);
+    match solver.solve(step(&rest, &c)) {
+        Err(SolveError::NotConverged { iterations, .. }) => assert!(iterations >= 1),
+        other => panic!("expected NotConverged, got {other:?}"),
+    }
+}
+
+/// A long, badly conditioned chain (EA = 100, EI = 1, 10,000 vertices;
+/// condition number near 1e17): the solve converges on the true residual,
+/// down to the floor that the resolution of the stored coordinates allows,
+/// and its answer agrees with the same rod solved on a 10x coarser chain
+/// (the discretisation error of the coarse chain bounds the difference).
+/// (100,000 vertices of this rod, segments a hundredth of its thickness, are
+/// beyond the block factorisation without pivoting: see the issue notes.)
+#[test]
+fn long_chain_converges_on_the_true_residual() {
+    let len = 100.0;
+    let mat = Material { e: 1.0, g: 1.0, a: 100.0, i: 1.0, theory: flexcurve::model::Theory::EulerBernoulli };
+    let mut profiles = Vec::new();
+    for n in [1_001, 10_001] {
+        let curve = straight(n, len / (n - 1) as f64);
+        let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+        let mut c = Constraints::new();
+        clamp(&mut c, &curve, 0);
+        clamp(&mut c, &curve, n - 1);
+        let mid = n / 2;
+        c.set(mid, Dof::Y, 2.0);
+        let rest = State::rest(&curve);
+        let eq = solver.solve(step(&rest, &c)).unwrap_or_else(|e| panic!("{n} vertices: {e}"));
+        assert_eq!(eq.state.point(mid).y, 2.0);
+        let g = solver.internal_forces(eq.state.as_slice());
+        let reaction = g[3 * mid + 1].abs();
+        assert!(reaction > 1e-3, "the drag needs a force");
+        assert!(eq.report.residual < 1e-5 * reaction, "{n}: residual {} vs reaction {reaction}", eq.report.residual);
+        // symmetric problem, symmetric answer
+        let quarter = (n - 1) / 4;
+        let (a, b) = (eq.state.point(quarter).y, eq.state.point(n - 1 - quarter).y);
+        assert!((a - b).abs() < 1e-9, "{n}: {a} vs {b}");
+        profiles.push(((1..8).map(|k| eq.state.point(k * (n - 1) / 8).y).collect::<Vec<_>>(), reaction));
+    }
+    let (coarse, fine) = (&profiles[0], &profiles[1]);
+    for (a, b) in coarse.0.iter().zip(&fine.0) {
+        assert!((a - b).abs() < 1e-3, "profiles differ: {a} vs {b}");
+    }
+    assert!((coarse.1 - fine.1).abs() < 1e-3 * fine.1, "reactions differ: {} vs {}", coarse.1, fine.1);
+}
+
+/// Snap-through of a shallow arch under a central dead load larger than its
+/// limit load (Williams' toggle; Crisfield 1981): there is no nearby
+/// equilibrium, the solver passes the limit point and lands on the inverted,
+/// stable branch.
+#[test]
+fn shallow_arch_snaps_through_past_its_limit_point() {
+    let n = 41;
+    let span = 10.0;
+    let rise = 0.5;
+    let pts: Vec<Point> = (0..n)
+        .map(|i| {
+            let x = span * i as f64 / (n - 1) as f64;
+            Point::new(x, rise * (std::f64::consts::PI * x / span).sin())
+        })
+        .collect();
+    let curve = Curve::new(pts, false).unwrap();
+    let mat = Material { e: 1.0, g: 1.0, a: 50.0, i: 0.05, theory: flexcurve::model::Theory::EulerBernoulli };
+    let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+    let mut c = Constraints::new();
+    for v in [0, n - 1] {
+        let p = curve.points()[v];
+        c.set(v, Dof::X, p.x);
+        c.set(v, Dof::Y, p.y);
+    }
+    let rest = State::rest(&curve);
+    let loads = [Load { vertex: n / 2, force: Vector::new(0.0, -0.2), moment: 0.0 }];
+    let eq = solver
+        .solve(Step { from: &rest, from_loads: &[], constraints: &c, loads: &loads })
+        .expect("snap-through converges");
+    assert!(eq.state.point(n / 2).y < -0.5 * rise, "apex at {} should be inverted", eq.state.point(n / 2).y);
+    assert_eq!(solver.negative_eigenvalues(&eq.state, &c), Ok(0));
+    let g = solver.internal_forces(eq.state.as_slice());
+    assert!((g[3 * (n / 2) + 1] + 0.2).abs() < 1e-8, "equilibrium with the load");
+}
