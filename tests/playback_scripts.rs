@@ -5,7 +5,7 @@
 //! screen is an insta snapshot `screen-NAME`, and the final scene, floats
 //! rounded to 6 decimals, is the snapshot `state`.
 //!
-//! Newton iteration and substep counts are masked (`· _ it ·` on the
+//! Newton iteration and substep counts are masked (`· N it ·` on the
 //! screen, `"(masked)"` in the state): they depend on the solver's tuning and
 //! on the platform's floating point, while the snapshots are about the
 //! equilibrium and the screen, which the rounding keeps stable.

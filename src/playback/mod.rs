@@ -236,7 +236,8 @@ pub fn rounded_json(scene: &Scene, decimals: u32) -> String {
 }
 
 /// A screen for a snapshot: the status line's Newton iteration count
-/// (`· 13 it ·`) masked as `· __ it ·`, same width. The count depends on
+/// (`· 13 it ·`) masked as `· N it ·` (whatever its number of digits, so
+/// 9 and 10 iterations look the same). The count depends on
 /// the solver's tuning and on the platform's floating point; the curve and
 /// the rest of the screen do not (the editor rounds what it prints).
 pub fn stable_screen(screen: &str) -> String {
@@ -246,7 +247,7 @@ pub fn stable_screen(screen: &str) -> String {
         if let Some(end) = line.find(" it \u{b7} ").or_else(|| line.trim_end().strip_suffix(" it").map(str::len)) {
             let digits = line[..end].chars().rev().take_while(char::is_ascii_digit).count();
             if digits > 0 && line[..end - digits].ends_with("\u{b7} ") {
-                line.replace_range(end - digits..end, &"_".repeat(digits));
+                line.replace_range(end - digits..end, "N");
             }
         }
         out.push_str(&line);
@@ -281,7 +282,7 @@ mod tests {
         let text = "a \u{b7} length 10.4 \u{b7} 13 it \u{b7} res <1e-8\nnext 5 it \u{b7} x\nm \u{b7} 7 it\n";
         assert_eq!(
             stable_screen(text),
-            "a \u{b7} length 10.4 \u{b7} __ it \u{b7} res <1e-8\nnext 5 it \u{b7} x\nm \u{b7} _ it\n"
+            "a \u{b7} length 10.4 \u{b7} N it \u{b7} res <1e-8\nnext 5 it \u{b7} x\nm \u{b7} N it\n"
         );
     }
 
