@@ -135,7 +135,7 @@ fn fig2_an_edited_sine_curve_keeps_its_wave() {
     let rest: Vec<Point> = l.problem.curve.points().to_vec();
     let end = rest[80];
     let target = end + flexcurve::model::Vector::new(-12.0, 30.0);
-    let (mut solver, st) = drive(&l, ModelKind::Nonlinear, 20, |_, t, base| {
+    let (solver, st) = drive(&l, ModelKind::Nonlinear, 20, |_, t, base| {
         with_position(base, 80, end + (target - end) * t)
     });
     let len = l.problem.curve.length();
@@ -163,7 +163,7 @@ fn fig3_loops_and_large_rotations() {
     let len = l.problem.curve.length();
     let centre = Point::new(0.45 * len, 0.0);
     let r = 0.15 * len;
-    let (mut solver, st) = drive(&l, ModelKind::Nonlinear, 64, |_, t, base| {
+    let (solver, st) = drive(&l, ModelKind::Nonlinear, 64, |_, t, base| {
         let ang = TAU * t;
         let mut c = with_position(
             base,
@@ -288,7 +288,7 @@ fn fig8_a_closed_non_smooth_shape_keeps_its_corners() {
     // Vertex 0 is the top tip (rotation pi/2); drag it up and to the side.
     let start = rest[0];
     let target = start + flexcurve::model::Vector::new(5.0, 6.0);
-    let (mut solver, st) = drive(&l, ModelKind::Nonlinear, 10, |_, t, base| {
+    let (solver, st) = drive(&l, ModelKind::Nonlinear, 10, |_, t, base| {
         with_position(base, 0, start + (target - start) * t)
     });
     assert_eq!(st.point(0), target);
@@ -316,7 +316,7 @@ fn fig10_an_arc_dragged_horizontally_keeps_its_length() {
     let rest: Vec<Point> = l.problem.curve.points().to_vec();
     let len = l.problem.curve.length();
     let start = rest[30];
-    let (mut solver, st) = drive(&l, ModelKind::Nonlinear, 20, |_, t, base| {
+    let (solver, st) = drive(&l, ModelKind::Nonlinear, 20, |_, t, base| {
         with_position(
             base,
             30,

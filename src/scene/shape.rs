@@ -364,7 +364,7 @@ fn subdivide_corners(
     n: usize,
 ) -> Result<Vec<Point>, ShapeError> {
     let k = corners.len();
-    if n % k != 0 {
+    if !n.is_multiple_of(k) {
         let lo = (n / k).max(1) * k;
         return Err(err(
             "vertices",
@@ -437,7 +437,7 @@ pub fn resample_polyline(points: &[Point], closed: bool, n: usize) -> Vec<Point>
         cum.push(last + (w[1] - w[0]).norm());
     }
     let total = *cum.last().unwrap_or(&0.0);
-    if !(total > 0.0) || !total.is_finite() {
+    if total.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || !total.is_finite() {
         return vec![points[0]; n];
     }
     let divisions = if closed { n } else { (n - 1).max(1) };
