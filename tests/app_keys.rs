@@ -301,3 +301,19 @@ fn giant_counts_are_bounded() {
     assert_eq!(a.selected(), 39, "no such vertex: an error, not a hang");
     assert!(a.message().unwrap().text.contains(&app::keymap::MAX_COUNT.to_string()));
 }
+
+#[test]
+fn readme_lists_the_key_table() {
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let start = readme.find("<!-- keys:begin -->\n").expect("README has the keys:begin marker") + 20;
+    let end = readme.find("<!-- keys:end -->").expect("README has the keys:end marker");
+    let expected = app::commands::markdown();
+    if readme[start..end] != expected {
+        // Regenerate with: UPDATE_README=1 cargo test --test app_keys readme
+        if std::env::var_os("UPDATE_README").is_some() {
+            let updated = format!("{}{}{}", &readme[..start], expected, &readme[end..]);
+            std::fs::write(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"), updated).unwrap();
+        }
+        panic!("README's key list differs from commands::markdown():\n{expected}");
+    }
+}

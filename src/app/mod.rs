@@ -79,6 +79,15 @@ pub(crate) struct Drag {
     pub moved: bool,
 }
 
+/// A check for "cancel the running solve" (the terminal's Esc or C-c).
+pub struct Interrupt(pub Box<dyn FnMut() -> bool>);
+
+impl std::fmt::Debug for Interrupt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Interrupt")
+    }
+}
+
 /// The editor's whole state.
 #[derive(Debug)]
 pub struct App {
@@ -104,6 +113,8 @@ pub struct App {
     pub(crate) show_timing: bool,
     pub(crate) monochrome: bool,
     pub(crate) recording: Option<Vec<Event>>,
+    /// Asked while a solve runs on a worker thread: true cancels it.
+    pub(crate) interrupt: Option<Interrupt>,
     /// The canvas area of the last draw (for mouse mapping).
     pub(crate) canvas_area: Cell<Rect>,
 }
@@ -173,6 +184,7 @@ impl App {
             show_timing: false,
             monochrome: false,
             recording: None,
+            interrupt: None,
             canvas_area: Cell::new(Rect::default()),
         };
         app.view = app.fitted_view();
@@ -266,6 +278,15 @@ impl App {
         self.show_timing = on;
     }
 
+    /// Runs every solve on a worker thread and calls `check` about every
+    /// 15 ms while it runs; when `check` returns true the solve is abandoned
+    /// (its thread finishes in the background, its result is dropped) and
+    /// the curve stays as it was. Without it (tests, playback) solves run
+    /// on the calling thread.
+    pub fn set_interrupt(&mut self, check: impl FnMut() -> bool + 'static) {
+        self.interrupt = Some(Interrupt(Box::new(check)));
+    }
+
     /// Draws without colour (NO_COLOR); markers are glyphs anyway.
     pub fn set_monochrome(&mut self, on: bool) {
         self.monochrome = on;
@@ -305,11 +326,14 @@ impl App {
     /// Would this event start a solve that may take long? (Then the run
     /// loop shows "solving..." first.)
     pub fn expects_slow_solve(&self, event: &Event) -> bool {
-        let slow = self.last_solve.as_ref().is_some_and(|s| s.elapsed > Duration::from_millis(80));
-        self.show_timing
-            && slow
-            && self.mode == Mode::Normal
-            && matches!(event, Event::Key(k) if k.kind == crossterm::event::KeyEventKind::Press)
+        let slow = self.last_solve.as_ref().is_some_and(|s| s.elapsed > Duration::from_millis(30))
+            || self.problem.curve.vertex_count() >= 5000;
+        let input = match event {
+            Event::Key(k) => k.kind == crossterm::event::KeyEventKind::Press && self.mode == Mode::Normal,
+            Event::Mouse(m) => matches!(m.kind, crossterm::event::MouseEventKind::Drag(_)),
+            _ => false,
+        };
+        self.show_timing && slow && input
     }
 
     pub(crate) fn fitted_view(&self) -> View {

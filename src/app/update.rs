@@ -6,12 +6,13 @@
 
 use std::f64::consts::PI;
 use std::path::PathBuf;
-use std::time::Instant;
+use std::sync::mpsc;
+use std::time::{Duration, Instant};
 
 use super::action::Action;
 use super::{App, Drag, Message, Mode, SolveInfo};
-use crate::model::{Constraints, Dof, Load, Material, ModelKind, Point, Theory, Vector};
-use crate::solver::{Solver, Step};
+use crate::model::{Constraints, Dof, Load, Material, ModelKind, Point, State, Theory, Vector};
+use crate::solver::{Equilibrium, SolveError, Solver, Step};
 
 /// Rotation of one `r` / `R` press (radians).
 pub const ROTATION_STEP: f64 = PI / 12.0;
@@ -190,6 +191,36 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
     }
 }
 
+/// Solves on a worker thread, asking `check` every 15 ms whether to give up.
+/// Returns the solver and the result, or `None` when cancelled.
+fn solve_on_worker(
+    mut solver: Solver,
+    from: &State,
+    from_loads: &[Load],
+    edit: &Edit,
+    check: &mut dyn FnMut() -> bool,
+) -> Option<(Solver, Result<Equilibrium, SolveError>)> {
+    let (tx, rx) = mpsc::channel();
+    let (from, from_loads) = (from.clone(), from_loads.to_vec());
+    let (constraints, loads) = (edit.constraints.clone(), edit.loads.clone());
+    std::thread::spawn(move || {
+        let r = solver.solve(Step { from: &from, from_loads: &from_loads, constraints: &constraints, loads: &loads });
+        let _ = tx.send((solver, r));
+    });
+    loop {
+        match rx.recv_timeout(Duration::from_millis(15)) {
+            Ok(done) => return Some(done),
+            Err(mpsc::RecvTimeoutError::Timeout) => {
+                if check() {
+                    return None;
+                }
+            }
+            // The worker panicked: report it as a failed solve.
+            Err(mpsc::RecvTimeoutError::Disconnected) => return None,
+        }
+    }
+}
+
 impl App {
     pub(crate) fn current_edit(&self) -> Edit {
         Edit {
@@ -220,14 +251,28 @@ impl App {
                 }
             }
         }
-        let solver = fresh.as_mut().unwrap_or(&mut self.solver);
         let started = Instant::now();
-        let result = solver.solve(Step {
-            from: &self.state,
-            from_loads: &self.problem.loads,
-            constraints: &edit.constraints,
-            loads: &edit.loads,
-        });
+        let result = match &mut self.interrupt {
+            None => fresh.as_mut().unwrap_or(&mut self.solver).solve(Step {
+                from: &self.state,
+                from_loads: &self.problem.loads,
+                constraints: &edit.constraints,
+                loads: &edit.loads,
+            }),
+            Some(check) => {
+                let solver = fresh.take().unwrap_or_else(|| self.solver.clone());
+                match solve_on_worker(solver, &self.state, &self.problem.loads, &edit, &mut check.0) {
+                    Some((solver, result)) => {
+                        fresh = Some(solver);
+                        result
+                    }
+                    None => {
+                        self.info(format!("{label}: solve cancelled (the curve is unchanged)"));
+                        return false;
+                    }
+                }
+            }
+        };
         let elapsed = started.elapsed();
         match result {
             Ok(eq) => {

@@ -230,7 +230,7 @@ impl App {
             ));
         }
         if self.busy {
-            return Line::from(Span::styled("solving...", self.style(Color::Yellow)));
+            return Line::from(Span::styled("solving... (Esc or C-c cancels)", self.style(Color::Yellow)));
         }
         let file = match &self.path {
             Some(p) => p.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default(),

@@ -7,11 +7,16 @@
 //! ratatui only writes the cells that changed, so a small drag writes a few
 //! hundred bytes.
 
+use std::cell::RefCell;
+use std::collections::VecDeque;
 use std::io::{self, BufWriter, Write};
+use std::rc::Rc;
 use std::path::PathBuf;
 use std::time::Duration;
 
-use crossterm::event::{self, DisableMouseCapture, EnableMouseCapture, Event, MouseEventKind};
+use crossterm::event::{
+    self, DisableMouseCapture, EnableMouseCapture, Event, KeyCode, KeyEventKind, KeyModifiers, MouseEventKind,
+};
 use crossterm::execute;
 use crossterm::terminal::{EnterAlternateScreen, LeaveAlternateScreen, disable_raw_mode, enable_raw_mode};
 use ratatui::Terminal;
@@ -43,14 +48,19 @@ pub fn run(args: &Args) -> CliResult {
 
     // The recording file is created before the terminal changes mode, so
     // that a bad path is reported plainly.
+    // Events read while a solve runs (other than the Esc or C-c that
+    // cancels it) wait in this queue for the loop.
+    let queue: Queue = Rc::default();
+    let waiting = Rc::clone(&queue);
+    app.set_interrupt(move || cancel_requested(&waiting));
     let mut recorder = match &args.record {
         Some(keys) => Some(
-            Recorder::for_session(keys, args.scene.as_deref(), TerminalEvents::default(), crossterm::terminal::size()?)
+            Recorder::for_session(keys, args.scene.as_deref(), TerminalEvents::new(&queue), crossterm::terminal::size()?)
                 .map_err(|e| super::fail(format!("--record: {e}")))?,
         ),
         None => None,
     };
-    let mut plain = TerminalEvents::default();
+    let mut plain = TerminalEvents::new(&queue);
     let events: &mut dyn EventSource = match recorder.as_mut() {
         Some(r) => r,
         None => &mut plain,
@@ -102,26 +112,59 @@ impl Drop for TerminalGuard {
     }
 }
 
-/// Events from the terminal. Mouse drags that queued up while a solve was
-/// running are merged into the latest one, so dragging a long curve follows
-/// the pointer instead of replaying every intermediate position.
-#[derive(Default)]
+/// Events read but not handled yet.
+type Queue = Rc<RefCell<VecDeque<Event>>>;
+
+/// Called while a solve runs: reads the terminal without waiting; an Esc or
+/// C-c press cancels the solve (and is used up), anything else is queued.
+fn cancel_requested(queue: &Queue) -> bool {
+    while event::poll(Duration::ZERO).unwrap_or(false) {
+        let Ok(e) = event::read() else { return false };
+        if let Event::Key(k) = &e {
+            let ctrl_c = k.code == KeyCode::Char('c') && k.modifiers.contains(KeyModifiers::CONTROL);
+            if k.kind == KeyEventKind::Press && (k.code == KeyCode::Esc || ctrl_c) {
+                return true;
+            }
+        }
+        queue.borrow_mut().push_back(e);
+    }
+    false
+}
+
+/// Events from the terminal (queued ones first). Mouse drags that queued up
+/// while a solve was running are merged into the latest one, so dragging a
+/// long curve follows the pointer instead of replaying every intermediate
+/// position.
 struct TerminalEvents {
-    pending: Option<Event>,
+    queue: Queue,
+}
+
+impl TerminalEvents {
+    fn new(queue: &Queue) -> TerminalEvents {
+        TerminalEvents { queue: Rc::clone(queue) }
+    }
+
+    fn read(&self) -> io::Result<Event> {
+        match self.queue.borrow_mut().pop_front() {
+            Some(e) => Ok(e),
+            None => event::read(),
+        }
+    }
+
+    fn ready(&self) -> io::Result<bool> {
+        Ok(!self.queue.borrow().is_empty() || event::poll(Duration::ZERO)?)
+    }
 }
 
 impl EventSource for TerminalEvents {
     fn next_event(&mut self) -> io::Result<Option<Event>> {
-        let mut ev = match self.pending.take() {
-            Some(e) => e,
-            None => event::read()?,
-        };
-        while is_drag(&ev) && event::poll(Duration::ZERO)? {
-            let next = event::read()?;
+        let mut ev = self.read()?;
+        while is_drag(&ev) && self.ready()? {
+            let next = self.read()?;
             if is_drag(&next) {
                 ev = next;
             } else {
-                self.pending = Some(next);
+                self.queue.borrow_mut().push_front(next);
                 break;
             }
         }
