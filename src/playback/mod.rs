@@ -278,6 +278,17 @@ mod tests {
     use super::*;
 
     #[test]
+    fn snapshot_text_is_bounded() {
+        let script = Script::parse("@snapshot a\n@snapshot b\n@snapshot c\nj").unwrap();
+        let shared = Rc::new(RefCell::new(Shared { screen: "x".repeat(MAX_FRAME_TEXT / 2 + 1), ..Shared::default() }));
+        let mut source = ScriptSource { script: &script, next: 0, last: Pos::default(), shared: Rc::clone(&shared) };
+        assert!(source.next_event().unwrap().is_none(), "the third snapshot passes the bound: playback stops");
+        let s = shared.borrow();
+        assert!(s.too_much);
+        assert_eq!(s.frames.len(), 1);
+    }
+
+    #[test]
     fn stable_screen_masks_only_the_iteration_count() {
         let text = "a \u{b7} length 10.4 \u{b7} 13 it \u{b7} res <1e-8\nnext 5 it \u{b7} x\nm \u{b7} 7 it\n";
         assert_eq!(
