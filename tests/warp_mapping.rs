@@ -220,7 +220,9 @@ fn bent_strip_keeps_its_width() {
     let len = w as f64;
     let width = 40.0;
     let curve = straight(Point::new(0.0, 0.0), Vector::new(1.0, 0.0), len, 61);
-    let ribbon = Ribbon::new(&curve, width, w, h).unwrap();
+    // Cells 2 x 5 image pixels: the mesh is then within 0.05 image pixels of
+    // the exact map (cell height x turn across a cell / 4 = 5 x 0.04 / 4).
+    let ribbon = Ribbon::with_resolution(&curve, width, w, h, Resolution { columns: 120, rows: 8 }).unwrap();
     let r = len / (1.5 * PI);
     let mesh = ribbon.deformed_mesh(&arc_state(&curve, r)).unwrap();
     let scale = 2.0;
@@ -257,7 +259,10 @@ fn bent_strip_keeps_its_width() {
     // Texture: pixels at least one image pixel inside the ribbon and away
     // from its ends carry the closed-form image point. The error bound: the
     // image's gradient (<= 13 grey/px) times the piecewise-linear mesh's
-    // distance to the exact arc map (< 0.2 px), plus rounding.
+    // distance to the exact arc map (0.05 px, and the Hermite centre line's
+    // distance to the arc, below 0.01 px), both scaled by up to
+    // R / (R - W/2) = 1.65 on the inner side, where the image is compressed;
+    // plus rounding: 3 grey levels.
     let mut checked = 0;
     for j in 0..out.height {
         for i in 0..out.width {
@@ -272,11 +277,46 @@ fn bent_strip_keeps_its_width() {
             }
             let want = bilinear(&src, s * w as f64 / len, (width / 2.0 - offset) * h as f64 / width);
             let px = out.pixel(i, j);
-            assert!(max_diff(px, want) <= 4.0, "pixel ({i}, {j}) at s {s}, offset {offset}: {px:?} vs {want:?}");
+            assert!(max_diff(px, want) <= 3.0, "pixel ({i}, {j}) at s {s}, offset {offset}: {px:?} vs {want:?}");
             checked += 1;
         }
     }
     assert!(checked > 30_000, "only {checked} pixels compared");
+}
+
+/// Where the ribbon overlaps itself (a strip longer than the circle it is
+/// wound on), the part drawn later (further along the curve) covers the
+/// earlier one.
+#[test]
+fn overlapping_ribbon_shows_the_later_part() {
+    let (w, h) = (200, 10);
+    let src = smooth(w, h);
+    let len = w as f64;
+    let width = 10.0;
+    let curve = straight(Point::new(0.0, 0.0), Vector::new(1.0, 0.0), len, 101);
+    let ribbon = Ribbon::with_resolution(&curve, width, w, h, Resolution { columns: 200, rows: 4 }).unwrap();
+    let r = 150.0 / (2.0 * PI);
+    let mesh = ribbon.deformed_mesh(&arc_state(&curve, r)).unwrap();
+    let view = View::around(mesh.bounds().unwrap(), 4.0, 4).unwrap();
+    let out = render(&texture(&src), &mesh, &view);
+    let centre = Point::new(0.0, r);
+    let mut checked = 0;
+    for j in 0..out.height {
+        for i in 0..out.width {
+            let p = view.to_world(i as f64 + 0.5, j as f64 + 0.5) - centre;
+            let phi = p.x.atan2(-p.y).rem_euclid(2.0 * PI);
+            let (s, offset) = (r * phi, r - p.norm());
+            // Inside both passes, away from the ends and the edges.
+            if !(2.0..48.0).contains(&s) || offset.abs() > width / 2.0 - 0.5 {
+                continue;
+            }
+            let later = bilinear(&src, (s + 150.0) * w as f64 / len, (width / 2.0 - offset) * h as f64 / width);
+            let px = out.pixel(i, j);
+            assert!(max_diff(px, later) <= 3.0, "pixel ({i}, {j}) at s {s}: {px:?}, the later pass shows {later:?}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 5_000, "only {checked} pixels compared");
 }
 
 /// Signed area of each mesh triangle.

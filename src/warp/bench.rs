@@ -20,7 +20,7 @@ pub const BENCH_IMAGE: (u32, u32) = (1024, 256);
 /// A [`paisley`] strip of 1024 x 256 pixels on a straight rest curve of
 /// 1,000 vertices (length 1000, ribbon width 250: the image's own aspect),
 /// in an S-shaped state whose tangent turns by
-/// `theta(s) = 2.5 sin(2 pi s / L)`, drawn at the image's own scale
+/// `theta(s) = sin(2 pi s / L)`, drawn at the image's own scale
 /// (about 1000 x 600 pixels).
 pub fn bench_case() -> BenchCase {
     let n = BENCH_VERTICES;
@@ -28,7 +28,7 @@ pub fn bench_case() -> BenchCase {
     let ds = length / (n - 1) as f64;
     let rest: Vec<Point> = (0..n).map(|i| Point::new(i as f64 * ds, 0.0)).collect();
     let curve = Curve::new(rest, false).expect("a straight polyline is a valid curve");
-    let turn = |s: f64| 2.5 * (2.0 * std::f64::consts::PI * s / length).sin();
+    let turn = |s: f64| 1.0 * (2.0 * std::f64::consts::PI * s / length).sin();
     let mut points = vec![Point::origin()];
     for i in 1..n {
         // Each segment along the mean of its end tangents (midpoint rule).

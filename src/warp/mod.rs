@@ -127,9 +127,10 @@ impl Rect {
     }
 }
 
-/// How finely the ribbon is meshed: at least `columns` columns along the
-/// curve (every vertex has one; long segments are subdivided) and `rows`
-/// cells across it.
+/// How finely the ribbon is meshed: about `columns` columns along the
+/// curve, evenly spaced by arc length (long segments are subdivided, short
+/// ones may share a cell), plus one at every rest corner (a vertex turning by
+/// [`CORNER`] or more) and at the ends; and `rows` cells across it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Resolution {
     pub columns: usize,
@@ -137,12 +138,14 @@ pub struct Resolution {
 }
 
 impl Resolution {
-    /// The default for an image: a column every two image pixels (at least
-    /// 16), a row every 16 pixels (2 to 64 rows). A grid column is straight
-    /// in the deformed mesh as in the exact mapping, so rows only limit the
-    /// error of splitting each cell into two triangles.
+    /// The default for an image: a column every four image pixels (at
+    /// least 16), a row every 8 pixels (2 to 64 rows). A grid column is
+    /// straight in the deformed mesh as in the exact mapping, so rows only
+    /// limit the error of splitting each cell into two triangles: about
+    /// `cell height x turn of the frame across the cell / 4`, a twentieth of
+    /// a pixel on a ribbon bent to a radius of 160 image pixels.
     pub fn for_image(width: u32, height: u32) -> Self {
-        Resolution { columns: (width as usize / 2).max(16), rows: (height as usize).div_ceil(16).clamp(2, 64) }
+        Resolution { columns: (width as usize / 4).max(16), rows: (height as usize).div_ceil(8).clamp(2, 64) }
     }
 }
 
@@ -182,6 +185,44 @@ pub struct Ribbon {
     offsets: Vec<f64>,
     /// Image y of each row, in pixels.
     tex_y: Vec<f64>,
+}
+
+/// A rest vertex turning by at least this much (radians) always gets a
+/// column of the grid.
+pub const CORNER: f64 = 0.05;
+
+/// Spreads each vertex's rest turn over its window (see the module's
+/// documentation) into the rest angles of `probes` (sorted by arc length,
+/// each starting at its segment's chord angle). A probe past vertex i
+/// (behind it) has the whole turn in its chord angle and gives back what the
+/// ramp has not reached yet; a probe before it (ahead) takes what the ramp
+/// already has. A closed curve's windows wrap around.
+fn spread_turns(probes: &mut [Column], turn: &[f64], adjacent: &[f64], s_vertex: &[f64], width: f64, total: f64, closed: bool) {
+    let ramp = |d: f64, lambda: f64| ((1.0 + d / lambda) / 2.0).clamp(0.0, 1.0);
+    for i in (0..turn.len()).filter(|&i| turn[i] != 0.0) {
+        let mut lambda = (width * turn[i].abs() / 2.0).max(adjacent[i]);
+        if closed {
+            lambda = lambda.min(0.49 * total);
+        }
+        let copies: &[(f64, i8)] = if closed { &[(-total, -1), (0.0, 0), (total, 1)] } else { &[(0.0, 0)] };
+        for &(shift, side) in copies {
+            let centre = s_vertex[i] + shift;
+            let first = probes.partition_point(|c| c.s <= centre - lambda);
+            for col in probes[first..].iter_mut().take_while(|c| c.s < centre + lambda) {
+                let d = col.s - centre;
+                let behind = match side {
+                    -1 => true,
+                    1 => false,
+                    _ => i <= col.segment,
+                };
+                if behind {
+                    col.rest_angle -= turn[i] * (1.0 - ramp(d, lambda));
+                } else {
+                    col.rest_angle += turn[i] * ramp(d, lambda);
+                }
+            }
+        }
+    }
 }
 
 /// An angle wrapped to `(-pi, pi]`.
@@ -243,62 +284,48 @@ impl Ribbon {
         let mut columns = Vec::new();
         let mut s_vertex = vec![0.0; n];
         let mut s = 0.0;
+        let mut last_column = f64::NEG_INFINITY;
         for (e, &(i, j)) in segments.iter().enumerate() {
             s_vertex[i] = s;
             let rest_angle = rest_chord[e];
-            columns.push(Column { segment: e, u: 0.0, vertex: Some(i), s, rest_angle, tex_x: s * to_tex });
+            // A vertex keeps its column at a corner, or when the previous
+            // column is a step away; elsewhere cells may span vertices.
+            if e == 0 || turn[i].abs() >= CORNER || s - last_column >= step * (1.0 - 1e-9) {
+                columns.push(Column { segment: e, u: 0.0, vertex: Some(i), s, rest_angle, tex_x: s * to_tex });
+                last_column = s;
+            }
             let parts = ((lengths[e] / step).ceil() as usize).max(1);
             for k in 1..parts {
                 let u = k as f64 / parts as f64;
                 let sc = s + u * lengths[e];
                 columns.push(Column { segment: e, u, vertex: None, s: sc, rest_angle, tex_x: sc * to_tex });
+                last_column = sc;
             }
             s += lengths[e];
             if e == ns - 1 {
                 columns.push(Column { segment: e, u: 1.0, vertex: Some(j), s: total, rest_angle, tex_x: image_w as f64 });
             }
         }
-        // Spread each turn over its window: a column past vertex i (behind
-        // it) has the whole turn in its chord angle and gives back what the
-        // ramp has not reached yet; a column before it (ahead) takes what
-        // the ramp already has. A closed curve's windows wrap around.
-        let ramp = |d: f64, lambda: f64| ((1.0 + d / lambda) / 2.0).clamp(0.0, 1.0);
-        for i in (0..n).filter(|&i| turn[i] != 0.0) {
-            let mut lambda = (width * turn[i].abs() / 2.0).max(adjacent[i]);
-            if closed {
-                lambda = lambda.min(0.49 * total);
-            }
-            let copies: &[(f64, i8)] =
-                if closed { &[(-total, -1), (0.0, 0), (total, 1)] } else { &[(0.0, 0)] };
-            for &(shift, side) in copies {
-                let centre = s_vertex[i] + shift;
-                let first = columns.partition_point(|c| c.s <= centre - lambda);
-                for col in columns[first..].iter_mut().take_while(|c| c.s < centre + lambda) {
-                    let d = col.s - centre;
-                    let behind = match side {
-                        -1 => true,
-                        1 => false,
-                        _ => i <= col.segment,
-                    };
-                    if behind {
-                        col.rest_angle -= turn[i] * (1.0 - ramp(d, lambda));
-                    } else {
-                        col.rest_angle += turn[i] * ramp(d, lambda);
-                    }
-                }
-            }
+        // Every vertex's own rest frame, computed like a column's.
+        let mut vertex_probes: Vec<Column> = (0..n)
+            .map(|i| {
+                let e = i.min(ns - 1);
+                let u = if i < ns { 0.0 } else { 1.0 };
+                Column { segment: e, u, vertex: Some(i), s: s_vertex[i], rest_angle: rest_chord[e], tex_x: 0.0 }
+            })
+            .collect();
+        if !closed {
+            vertex_probes[n - 1].s = total;
+        }
+        for probes in [&mut columns, &mut vertex_probes] {
+            spread_turns(probes, &turn, &adjacent, &s_vertex, width, total, closed);
         }
         if closed {
             // The repeated first column, to the last bit.
             let (first, last) = (columns[0], columns.len() - 1);
             columns[last].rest_angle = first.rest_angle;
         }
-        let mut rest_frame = vec![0.0; n];
-        for col in &columns {
-            if let Some(i) = col.vertex {
-                rest_frame[i] = col.rest_angle;
-            }
-        }
+        let rest_frame = vertex_probes.iter().map(|c| c.rest_angle).collect();
         let rows = resolution.rows;
         let offsets = (0..=rows).map(|r| width / 2.0 - width * r as f64 / rows as f64).collect();
         let tex_y = (0..=rows).map(|r| image_h as f64 * r as f64 / rows as f64).collect();
