@@ -8,6 +8,7 @@
 
 pub mod model;
 pub mod solver;
+pub mod bench;
 /// Image warping along the curve (headless; PNG files with `app`).
 pub mod warp;
 

@@ -1,10 +1,73 @@
-//! `flexcurve bench` (not implemented yet).
+//! `flexcurve bench`: times drag steps on open and closed curves of 1,000,
+//! 10,000 and 100,000 vertices, and the image warp of `flexcurve warp`.
+//! Figures are medians; the machines are shared and noisy, so compare
+//! ratios rather than absolute times.
+
+use std::time::{Duration, Instant};
 
 use super::CliResult;
+use crate::bench::drag;
 
 #[derive(Debug, clap::Args)]
-pub struct Args {}
+pub struct Args {
+    /// Drag steps timed per case (the median is reported).
+    #[arg(long, default_value_t = 9)]
+    pub steps: usize,
+    /// Largest curve, in vertices (1,000, 10,000 and 100,000 by default).
+    #[arg(long, default_value_t = 100_000)]
+    pub max_vertices: usize,
+}
 
-pub fn run(_args: &Args) -> CliResult {
-    Err(super::fail("`flexcurve bench` is not implemented yet"))
+fn ms(d: Duration) -> String {
+    format!("{:.3}", d.as_secs_f64() * 1e3)
+}
+
+pub fn run(args: &Args) -> CliResult {
+    if args.steps == 0 {
+        return Err(super::fail("--steps must be at least 1"));
+    }
+    if cfg!(debug_assertions) {
+        eprintln!("note: this is a debug build; run `cargo run --release -- bench` for real figures");
+    }
+    println!("drag step: one vertex moved by half a segment from an equilibrium, solved to convergence");
+    println!("(medians over {} steps; iteration = step time / Newton iterations)", args.steps);
+    println!();
+    println!(
+        "{:>8} {:>6} {:>10} {:>6} {:>10} {:>13} {:>9} {:>13}",
+        "vertices", "curve", "step ms", "iters", "iter ms", "factor+solve", "iter/f+s", "faer f+s ms"
+    );
+    for n in [1_000, 10_000, 100_000].into_iter().filter(|&n| n <= args.max_vertices) {
+        for closed in [false, true] {
+            let f = drag(n, closed, args.steps).map_err(|e| super::fail(format!("{n} vertices: {e}")))?;
+            let ratio = f.iteration.as_secs_f64() / f.factor_solve.as_secs_f64().max(1e-12);
+            println!(
+                "{:>8} {:>6} {:>10} {:>6.1} {:>10} {:>13} {:>9.2} {:>13}",
+                n,
+                if closed { "closed" } else { "open" },
+                ms(f.step),
+                f.iterations,
+                ms(f.iteration),
+                ms(f.factor_solve),
+                ratio,
+                f.faer_factor_solve.map(ms).unwrap_or_else(|| "-".into()),
+            );
+        }
+    }
+    println!();
+    let case = crate::warp::bench_case();
+    let mut times = Vec::new();
+    for _ in 0..args.steps {
+        let t0 = Instant::now();
+        std::hint::black_box(case.run());
+        times.push(t0.elapsed());
+    }
+    times.sort();
+    let (w, h) = (1024u32, 256u32);
+    println!(
+        "warp: {w}x{h} image onto a {}-vertex curve: {} ms (median of {})",
+        1000,
+        ms(times[times.len() / 2]),
+        args.steps
+    );
+    Ok(())
 }

@@ -176,30 +176,43 @@ pub struct Factor {
 /// a positive definite matrix close to the tangent, whose Newton step is a
 /// descent direction, while the count still reports the true inertia.
 fn invert_pivot(d: &Matrix3<f64>, scale: f64, modify: bool) -> Option<(Matrix3<f64>, usize, Option<Vector3<f64>>)> {
+    // Pivot eigenvalues below this fraction of the block's largest are lost
+    // to cancellation in the Schur complements of a long chain; with
+    // `modify` they are raised to it, so the factor stays finite.
+    const FLOOR: f64 = 1e-12;
     if let Some(ch) = d.cholesky() {
-        return Some((ch.inverse(), 0, None));
+        let l = ch.l_dirty();
+        let (lo, hi) = (0..3).map(|i| l[(i, i)] * l[(i, i)]).fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
+        if !modify || lo > 1e3 * FLOOR * hi {
+            return Some((ch.inverse(), 0, None));
+        }
     }
     let eig = d.symmetric_eigen();
     let tiny = 1e-14 * scale.max(f64::MIN_POSITIVE);
+    let top = eig.eigenvalues.amax();
     let mut negative = 0;
     let mut most_negative: Option<(f64, Vector3<f64>)> = None;
     for k in 0..3 {
         let lam = eig.eigenvalues[k];
-        if !lam.is_finite() || lam.abs() <= tiny {
+        if !lam.is_finite() || (!modify && lam.abs() <= tiny) {
             return None;
         }
-        if lam < 0.0 {
+        if lam < -FLOOR * top {
             negative += 1;
             if most_negative.is_none_or(|(m, _)| lam < m) {
                 most_negative = Some((lam, eig.eigenvectors.column(k).into_owned()));
             }
         }
     }
+    if modify && top <= tiny {
+        return None;
+    }
     let mut inv = Matrix3::zeros();
     for k in 0..3 {
         let v = eig.eigenvectors.column(k);
         let lam = eig.eigenvalues[k];
-        inv += v * v.transpose() / if modify { lam.abs() } else { lam };
+        let lam = if modify { lam.abs().max(FLOOR * top) } else { lam };
+        inv += v * v.transpose() / lam;
     }
     Some((inv, negative, most_negative.map(|(_, v)| v)))
 }

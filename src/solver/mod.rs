@@ -395,7 +395,7 @@ impl Solver {
             self.load_stage(&mut q, &fixed, &f0, &f1, &mut report)?;
         } else if report.substeps == 0 {
             // Nothing moved: still make sure the start is an equilibrium.
-            self.newton(&mut q, &fixed, &f1, &mut report)?;
+            self.newton(&mut q, &fixed, &f1, &mut report, false)?;
         }
 
         // Final residual over every dof the user left free.
@@ -560,7 +560,7 @@ impl Solver {
             let mut trial = q.clone();
             for i in 0..trial.len() {
                 if fixed[i] {
-                    trial[i] = start[i] + t_next * (target[i] - start[i]);
+                    trial[i] = if t_next == 1.0 { target[i] } else { start[i] + t_next * (target[i] - start[i]) };
                 }
             }
             report.substeps += 1;
@@ -607,7 +607,9 @@ impl Solver {
         let mut rhs: Vec<f64> = (0..n3).map(|i| if fixed[i] { 0.0 } else { -(r[i] + kdc[i]) }).collect();
         let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
         self.k.apply_dirichlet(fixed, scale);
+        let mut stable = false;
         if self.factor.factor_modified(&self.k).is_ok() {
+            stable = self.factor.is_positive_definite();
             report.iterations += 1;
             self.factor.solve_in_place(&mut rhs);
             let max_rot = (0..self.n).filter(|v| !fixed[3 * v + 2]).map(|v| rhs[3 * v + 2].abs()).fold(0.0, f64::max);
@@ -623,7 +625,7 @@ impl Solver {
         if trial.iter().any(|v| !v.is_finite()) {
             return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
         }
-        self.newton(trial, fixed, f, report)?;
+        self.newton(trial, fixed, f, report, stable)?;
         if self.model != ModelKind::Linear && self.max_relative_rotation_change(q, trial) > 1.5 {
             return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
         }
@@ -644,92 +646,108 @@ impl Solver {
     }
 
     /// Newton-Raphson on the free dofs of `q`, with line search on the total
-    /// potential energy, shifts where the tangent is not positive definite and
-    /// escape along negative curvature from saddles.
-    fn newton(&mut self, q: &mut [f64], fixed: &[bool], f: &[f64], report: &mut Report) -> Result<(), SolveError> {
+    /// potential energy, modified pivots (or diagonal shifts) where the
+    /// tangent is not positive definite and escape along negative curvature
+    /// from saddles. `stable_start` says that the tangent was just found
+    /// positive definite at a nearby equilibrium (the predictor's), so an
+    /// immediately converged `q` needs no factorisation of its own.
+    fn newton(
+        &mut self,
+        q: &mut [f64],
+        fixed: &[bool],
+        f: &[f64],
+        report: &mut Report,
+        stable_start: bool,
+    ) -> Result<(), SolveError> {
         let n3 = q.len();
         let mut r = vec![0.0; n3];
         let mut step = vec![0.0; n3];
         let mut trial = vec![0.0; n3];
         let mut work = vec![0.0; n3];
-        // Inertia of the unshifted tangent at the latest factorisation.
+        // Whether the inertia at the latest factorisation is known, and a
+        // direction of negative curvature if it was indefinite.
+        let mut inertia_known = stable_start;
         let mut negative_dir: Option<Vec<f64>> = None;
-        let mut factored = false;
         let mut escapes_here = 0;
+        // Strain energy when the assembly (forces, tangent) is already at `q`.
+        let mut assembled: Option<f64> = None;
+        let near_tolerance = |s: &Self, r: &[f64], f: &[f64]| {
+            (0..n3).all(|i| fixed[i] || r[i].abs() <= 1e-7 * (s.gabs[i] + f[i].abs()) + 1e-10 * s.force_scale)
+        };
         for _ in 0..self.options.max_iterations {
-            let energy = self.assemble(q, true);
+            let energy = match assembled.take() {
+                Some(e) => e,
+                None => self.assemble(q, true),
+            };
             let res = self.residual(energy, q, f, fixed, &mut r);
             if !res.potential.is_finite() {
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
             }
-            let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
-            let converged = res.converged;
-            if std::env::var_os("FLEXCURVE_TRACE").is_some() {
-                eprintln!("newton: residual {:.3e} potential {:.12e} converged {converged} neg {}", res.max_abs, res.potential, negative_dir.is_some());
-            }
-            if converged && factored && negative_dir.is_none() {
+            if res.converged && inertia_known && negative_dir.is_none() {
                 return Ok(());
             }
+            let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
             self.k.apply_dirichlet(fixed, scale);
-            let mut tangent = self.k.clone();
             report.iterations += 1;
-            factored = true;
             negative_dir = None;
-            let mut ok = match self.factor.factor_modified(&self.k) {
-                Ok(()) => {
-                    if !self.factor.is_positive_definite() {
-                        negative_dir = self.factor.negative_direction();
-                    }
-                    true
-                }
-                Err(_) => false,
-            };
-            if converged {
-                match negative_dir.take() {
-                    None if ok => return Ok(()),
-                    Some(d) if escapes_here < self.options.max_escapes => {
+            let ok = self.factor.factor_modified(&self.k).is_ok();
+            if ok && !self.factor.is_positive_definite() {
+                negative_dir = self.factor.negative_direction();
+            }
+            inertia_known = ok;
+            if res.converged {
+                if let Some(d) = negative_dir.take() {
+                    if escapes_here < self.options.max_escapes {
                         escapes_here += 1;
                         if self.escape(q, &d, fixed, f, res.potential) {
                             report.escapes += 1;
                             continue;
                         }
-                        return Ok(());
                     }
-                    _ => return Ok(()),
                 }
+                return Ok(());
             }
-            // Shift the diagonal until the tangent is positive definite.
-            let mut shift = 1e-8;
-            while !ok {
-                if shift > 1e8 {
-                    return Err(SolveError::Singular { vertex: 0 });
-                }
-                tangent.shift_diagonal(fixed, shift, 1e-8 * scale);
-                ok = self.factor.factor_modified(&tangent).is_ok();
-                shift *= 10.0;
-                if !ok {
-                    tangent = self.k.clone();
+            let exact = ok && negative_dir.is_none();
+            if !ok {
+                // Singular pivots: shift the diagonal until it factors.
+                let mut shift = 1e-8;
+                loop {
+                    if shift > 1e8 {
+                        return Err(SolveError::Singular { vertex: 0 });
+                    }
+                    let mut shifted = self.k.clone();
+                    shifted.shift_diagonal(fixed, shift, 1e-8 * scale);
+                    if self.factor.factor_modified(&shifted).is_ok() {
+                        break;
+                    }
+                    shift *= 10.0;
                 }
             }
             for i in 0..n3 {
                 step[i] = -r[i];
             }
             self.factor.solve_in_place(&mut step);
-            // One step of iterative refinement against the same matrix.
-            tangent.mul_vec(&step, &mut work);
-            for i in 0..n3 {
-                work[i] = if fixed[i] { 0.0 } else { -r[i] - work[i] };
+            if exact {
+                // One step of iterative refinement against the tangent itself.
+                self.k.mul_vec(&step, &mut work);
+                for i in 0..n3 {
+                    work[i] = if fixed[i] { 0.0 } else { -r[i] - work[i] };
+                }
+                self.factor.solve_in_place(&mut work);
+                for i in 0..n3 {
+                    step[i] += work[i];
+                }
             }
-            self.factor.solve_in_place(&mut work);
             for i in 0..n3 {
-                step[i] = if fixed[i] { 0.0 } else { step[i] + work[i] };
+                if fixed[i] {
+                    step[i] = 0.0;
+                }
             }
             if step.iter().any(|v| !v.is_finite()) {
                 // The factorisation broke down (overflow): fall back to a
                 // scaled steepest descent step.
-                let dscale = self.k.max_diag().max(f64::MIN_POSITIVE);
                 for i in 0..n3 {
-                    step[i] = if fixed[i] { 0.0 } else { -r[i] / dscale };
+                    step[i] = if fixed[i] { 0.0 } else { -r[i] / scale };
                 }
             }
             // Cap rotations per iteration so that no relative rotation jumps a turn.
@@ -740,47 +758,49 @@ impl Solver {
                 step.iter_mut().for_each(|v| *v *= s);
             }
             // A step below the resolution of the stored unknowns changes nothing.
-            let negligible = (0..n3).all(|i| step[i].abs() <= 4.0 * f64::EPSILON * q[i].abs().max(1e-300));
-            if negligible {
-                let near = (0..n3).all(|i| fixed[i] || r[i].abs() <= 1e-7 * (self.gabs[i] + f[i].abs()) + 1e-10 * self.force_scale);
-                if near {
+            if (0..n3).all(|i| step[i].abs() <= 4.0 * f64::EPSILON * q[i].abs().max(1e-300)) {
+                if near_tolerance(self, &r, f) {
                     return Ok(());
                 }
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
             }
+            // Backtracking line search (Armijo) on the potential energy; the
+            // full step's assembly is kept for the next iteration.
             let slope: f64 = r.iter().zip(&step).map(|(a, b)| a * b).sum();
             let slack = 1e-13 * (res.potential.abs() + energy.abs()) + 1e-300;
             let mut alpha = 1.0;
             let mut accepted = false;
-            for _ in 0..40 {
+            for attempt in 0..40 {
                 for i in 0..n3 {
                     trial[i] = q[i] + alpha * step[i];
                 }
-                let p = self.potential(&trial, f);
+                let full = attempt == 0;
+                let e = if full { self.assemble(&trial, true) } else { self.strain_energy(&trial) };
+                let p = e - trial.iter().zip(f).map(|(a, b)| a * b).sum::<f64>();
                 if p.is_finite() && p <= res.potential + 1e-4 * alpha * slope {
                     accepted = true;
+                    if full {
+                        assembled = Some(e);
+                    }
                     break;
                 }
                 // Energy flat to round-off: judge the step by the residual.
                 if p.is_finite() && p <= res.potential + slack {
-                    let e = self.assemble(&trial, false);
+                    let e = if full { e } else { self.assemble(&trial, true) };
                     let rt = self.residual(e, &trial, f, fixed, &mut work);
                     if rt.max_abs < (1.0 - 1e-4 * alpha) * res.max_abs {
                         accepted = true;
+                        assembled = Some(e);
                         break;
                     }
                 }
                 alpha *= 0.5;
             }
-            if std::env::var_os("FLEXCURVE_TRACE").is_some() {
-                eprintln!("  step: alpha {alpha:.3e} shift {shift:.1e} max_rot {max_rot:.3e} slope {slope:.3e}");
-            }
             if !accepted {
                 // Round-off floor: accept if already nearly converged.
-                let energy = self.assemble(q, false);
+                let energy = self.assemble(q, true);
                 let res = self.residual(energy, q, f, fixed, &mut r);
-                let near = (0..n3).all(|i| fixed[i] || r[i].abs() <= 1e-7 * (self.gabs[i] + f[i].abs()) + 1e-10 * self.force_scale);
-                if near {
+                if near_tolerance(self, &r, f) {
                     return Ok(());
                 }
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
@@ -853,7 +873,7 @@ impl Solver {
             let mut trial = q.clone();
             report.substeps += 1;
             let fl = loads(next);
-            match self.newton(&mut trial, fixed, &fl, report) {
+            match self.newton(&mut trial, fixed, &fl, report, false) {
                 Ok(()) if self.model == ModelKind::Linear || self.max_relative_rotation_change(q, &trial) <= 1.5 => {
                     *q = trial;
                     lambda = next;
@@ -967,7 +987,7 @@ impl Solver {
                 // Crossed the target: finish with load control at 1 from the
                 // nearer side.
                 let mut fin = if (1.0 - lambda).abs() < (new_lambda - 1.0).abs() { q.clone() } else { trial.clone() };
-                if self.newton(&mut fin, fixed, f1, report).is_ok() {
+                if self.newton(&mut fin, fixed, f1, report, false).is_ok() {
                     *q = fin;
                     return Ok(());
                 }

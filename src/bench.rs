@@ -1,0 +1,164 @@
+//! The drag-step benchmark behind `flexcurve bench`: headless, so it times
+//! exactly what the editor does after a key press. Figures are medians over
+//! repeated steps; ratios compare one Newton iteration with one bare
+//! factorisation + solve of the same tangent, with the block `L D L^T` of
+//! [`crate::solver::blocks`] and with faer's general sparse Cholesky.
+
+use std::time::{Duration, Instant};
+
+use crate::model::{Constraints, Curve, Dof, Material, ModelKind, Point, State};
+use crate::solver::blocks::Factor;
+use crate::solver::{SolveError, Solver, Step};
+
+/// Figures of one case.
+#[derive(Clone, Debug)]
+pub struct DragFigures {
+    pub vertices: usize,
+    pub closed: bool,
+    pub steps: usize,
+    /// Median wall time of one drag step (one vertex moved, solved to convergence).
+    pub step: Duration,
+    /// Median Newton iterations per step.
+    pub iterations: f64,
+    /// Median time of one iteration (step time / iterations).
+    pub iteration: Duration,
+    /// Median time of one bare block factorisation + solve.
+    pub factor_solve: Duration,
+    /// Median time of one faer sparse Cholesky (numeric) + solve.
+    pub faer_factor_solve: Option<Duration>,
+}
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
+}
+
+fn median_f(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+/// The curve of a case: a straight open curve clamped at vertex 0 and dragged
+/// at its free end, or a circle pinned at vertex 0 and dragged at the
+/// opposite vertex; segments of unit length, the paper's material.
+pub fn case(n: usize, closed: bool) -> (Curve, Constraints, usize) {
+    let mut cons = Constraints::new();
+    if closed {
+        let r = n as f64 / std::f64::consts::TAU;
+        let pts = (0..n)
+            .map(|i| {
+                let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                Point::new(r * a.cos(), r * a.sin())
+            })
+            .collect();
+        let curve = Curve::new(pts, true).expect("valid circle");
+        let p = curve.points()[0];
+        cons.set(0, Dof::X, p.x);
+        cons.set(0, Dof::Y, p.y);
+        cons.set(0, Dof::Theta, 0.0);
+        (curve, cons, n / 2)
+    } else {
+        let curve = Curve::new((0..n).map(|i| Point::new(i as f64, 0.0)).collect(), false).expect("valid line");
+        cons.set(0, Dof::X, 0.0);
+        cons.set(0, Dof::Y, 0.0);
+        cons.set(0, Dof::Theta, 0.0);
+        (curve, cons, n - 1)
+    }
+}
+
+/// Times `steps` drag steps of half a segment each on one case.
+pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveError> {
+    let (curve, mut cons, v) = case(n, closed);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear)?;
+    let mut state = State::rest(&curve);
+    let mut times = Vec::new();
+    let mut iters = Vec::new();
+    let mut per_iter = Vec::new();
+    for k in 0..=steps {
+        let p = state.point(v);
+        let dir = if closed { p.coords.normalize() } else { nalgebra::Vector2::new(0.0, 1.0) };
+        let target = p + 0.5 * dir;
+        cons.set(v, Dof::X, target.x);
+        cons.set(v, Dof::Y, target.y);
+        let t0 = Instant::now();
+        let eq = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] })?;
+        let dt = t0.elapsed();
+        state = eq.state;
+        if k > 0 {
+            // the first step warms caches and allocations up
+            times.push(dt);
+            iters.push(eq.report.iterations as f64);
+            per_iter.push(dt / eq.report.iterations.max(1) as u32);
+        }
+    }
+    // Bare factorisation + solve of the tangent at the last equilibrium.
+    let mut k = solver.tangent(state.as_slice());
+    let mut fixed = vec![false; 3 * n];
+    for c in cons.iter() {
+        fixed[3 * c.vertex + c.dof.offset()] = true;
+    }
+    let scale = k.max_diag();
+    k.apply_dirichlet(&fixed, scale);
+    let mut factor = Factor::default();
+    let rhs: Vec<f64> = (0..3 * n).map(|i| if fixed[i] { 0.0 } else { 1e-3 * ((i % 7) as f64 - 3.0) }).collect();
+    let mut fs = Vec::new();
+    for _ in 0..steps.max(3) {
+        let mut x = rhs.clone();
+        let t0 = Instant::now();
+        factor.factor(&k).map_err(|e| SolveError::Singular { vertex: e.vertex })?;
+        factor.solve_in_place(&mut x);
+        fs.push(t0.elapsed());
+        std::hint::black_box(&x);
+    }
+    let faer_fs = faer_factor_solve(&k, &rhs, steps.max(3));
+    Ok(DragFigures {
+        vertices: n,
+        closed,
+        steps,
+        step: median(times),
+        iterations: median_f(iters),
+        iteration: median(per_iter),
+        factor_solve: median(fs),
+        faer_factor_solve: faer_fs,
+    })
+}
+
+/// faer's sparse Cholesky on the same matrix: symbolic analysis once, then
+/// numeric factorisation + solve, timed.
+fn faer_factor_solve(k: &crate::solver::blocks::BlockTridiag, rhs: &[f64], reps: usize) -> Option<Duration> {
+    use faer::sparse::{SparseColMat, Triplet};
+    let n = k.n();
+    let mut trip = Vec::new();
+    let mut push = |r: usize, c: usize, m: &nalgebra::Matrix3<f64>| {
+        for i in 0..3 {
+            for j in 0..3 {
+                if m[(i, j)] != 0.0 {
+                    trip.push(Triplet::new(3 * r + i, 3 * c + j, m[(i, j)]));
+                }
+            }
+        }
+    };
+    for i in 0..n {
+        push(i, i, &k.diag[i]);
+        if i + 1 < n {
+            push(i + 1, i, &k.lower[i]);
+            push(i, i + 1, &k.lower[i].transpose());
+        }
+    }
+    if let Some(c) = &k.corner {
+        push(n - 1, 0, c);
+        push(0, n - 1, &c.transpose());
+    }
+    let mat = SparseColMat::<usize, f64>::try_new_from_triplets(3 * n, 3 * n, &trip).ok()?;
+    let mut out = Vec::new();
+    for _ in 0..reps {
+        let mut x = faer::Mat::<f64>::from_fn(3 * n, 1, |i, _| rhs[i]);
+        let t0 = Instant::now();
+        let llt = mat.as_ref().sp_cholesky(faer::Side::Lower).ok()?;
+        use faer::linalg::solvers::SolveCore;
+        llt.solve_in_place_with_conj(faer::Conj::No, x.as_mut());
+        out.push(t0.elapsed());
+        std::hint::black_box(&x);
+    }
+    Some(median(out))
+}
