@@ -93,9 +93,13 @@ fn a_move_is_a_prescribed_position_and_counts_multiply() {
     let c = &a.problem().constraints;
     assert!((c.get(39, Dof::X).unwrap() - (10.0 + 10.0 * step)).abs() < 1e-12);
     assert_eq!(c.get(39, Dof::Y), Some(step));
+    // The tip left the canvas: the view was fitted again, and the step (a
+    // cell's width) changed with it.
+    let step2 = a.viewport().unwrap().cell_width();
+    assert!(step2 > step);
     drive(&mut a, keys("2J"));
     let y = a.problem().constraints.get(39, Dof::Y).unwrap();
-    assert!((y - (step - 16.0 * step)).abs() < 1e-12, "J is 8 steps, twice");
+    assert!((y - (step - 16.0 * step2)).abs() < 1e-12, "J is 8 steps, twice");
     // The clamp at vertex 0 holds.
     assert_eq!(a.state().point(0), flexcurve::model::Point::new(0.0, 0.0));
     assert_eq!(a.state().theta(0), 0.0);
@@ -316,4 +320,21 @@ fn readme_lists_the_key_table() {
         }
         panic!("README's key list differs from commands::markdown():\n{expected}");
     }
+}
+
+#[test]
+fn esc_typed_just_before_a_key_still_counts_as_both() {
+    // Terminals send Esc then q, typed quickly, as Alt+q.
+    let mut a = default_app();
+    drive(&mut a, vec![key('k'), code(KeyCode::Char('q'), KeyModifiers::ALT)]);
+    assert_eq!(a.mode(), &Mode::ConfirmQuit);
+}
+
+#[test]
+fn the_view_follows_a_vertex_moved_off_the_canvas() {
+    let mut a = default_app();
+    drive(&mut a, keys("40K"));
+    let vp = a.viewport().unwrap();
+    assert!(vp.world_to_cell(a.state().point(39)).is_some(), "the view was fitted again");
+    assert!(vp.world_to_cell(a.state().point(0)).is_some());
 }

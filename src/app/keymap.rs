@@ -67,6 +67,24 @@ impl Keymap {
         }
     }
 
+    /// Turns one event into actions and their counts: usually one or none;
+    /// an unbound Alt+key in normal mode is Esc then the key, since that is
+    /// what a terminal sends for Esc typed quickly before a key.
+    pub fn map_event_all(&mut self, mode: &Mode, event: &Event) -> Vec<(Action, Option<usize>)> {
+        if let (Mode::Normal, Event::Key(k)) = (mode, event) {
+            let key = Key::new(k.code, k.modifiers);
+            if key.mods.contains(KeyModifiers::ALT) && self.lookup(key).is_none() {
+                let mut plain = *k;
+                plain.modifiers -= KeyModifiers::ALT;
+                self.count = None;
+                let mut out = vec![(Action::Cancel, None)];
+                out.extend(self.map_event(mode, &Event::Key(plain)));
+                return out;
+            }
+        }
+        self.map_event(mode, event).into_iter().collect()
+    }
+
     fn map_key(&mut self, mode: &Mode, k: &KeyEvent) -> Option<(Action, Option<usize>)> {
         let key = Key::new(k.code, k.modifiers);
         match mode {

@@ -206,8 +206,7 @@ impl App {
         if let Some(rec) = &mut self.recording {
             rec.push(event.clone());
         }
-        let mapped = self.keys.map_event(&self.mode, event);
-        if let Some((action, count)) = mapped {
+        for (action, count) in self.keys.map_event_all(&self.mode, event) {
             update::update(self, action, count);
         }
     }

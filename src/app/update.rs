@@ -37,6 +37,7 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
     app.busy = false;
     let n = count.unwrap_or(1).max(1) as f64;
     let vcount = app.problem.curve.vertex_count();
+    let selected = app.selected;
     if !matches!(action, Action::MouseDrag { .. } | Action::MouseRelease) {
         app.message = None;
     }
@@ -188,6 +189,9 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
         Action::MouseRelease => app.mouse_release(),
         Action::ZoomInAt { col, row } => app.zoom_at(col, row, ZOOM_STEP),
         Action::ZoomOutAt { col, row } => app.zoom_at(col, row, 1.0 / ZOOM_STEP),
+    }
+    if app.selected != selected && !matches!(action, Action::MousePress { .. }) {
+        app.keep_in_view(false);
     }
 }
 
@@ -392,6 +396,22 @@ impl App {
         let v = self.selected;
         let p = self.state.point(v);
         self.move_vertex_to(v, Point::new(p.x + cells_x * step, p.y + cells_y * step), true);
+        self.keep_in_view(true);
+    }
+
+    /// After a keyboard edit or selection: if the selected vertex left the
+    /// canvas, fit the curve (after an edit) or centre the view on the
+    /// vertex (after a selection, keeping the zoom).
+    fn keep_in_view(&mut self, edited: bool) {
+        let Some(vp) = self.viewport() else { return };
+        let p = self.state.point(self.selected);
+        if vp.world_to_cell(p).is_none() {
+            if edited {
+                self.view = self.fitted_view();
+            } else {
+                self.view.center = p;
+            }
+        }
     }
 
     fn move_vertex_to(&mut self, v: usize, to: Point, record_undo: bool) -> bool {
@@ -406,6 +426,7 @@ impl App {
         let mut e = self.current_edit();
         e.constraints.set(v, Dof::Theta, self.state.theta(v) + angle);
         self.apply_edit(e, &format!("rotate vertex {v}"));
+        self.keep_in_view(true);
     }
 
     fn add_moment(&mut self, moment: f64) {
@@ -417,6 +438,7 @@ impl App {
         }
         e.loads.retain(|l| l.moment.abs() > 1e-12 * moment.abs() || l.force != Vector::zeros());
         self.apply_edit(e, &format!("moment on vertex {v}"));
+        self.keep_in_view(true);
     }
 
     /// Pins the dofs at their current values, or, if they are all pinned
