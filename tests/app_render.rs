@@ -94,5 +94,5 @@ fn a_resize_redraws_at_the_new_size() {
 
 #[test]
 fn rest_ghost_and_command_line() {
-    insta::assert_snapshot!(screen(&mut default_app(), 80, 24, keys("8K8Kv:w")));
+    insta::assert_snapshot!(screen(&mut default_app(), 80, 24, keys("3Kv:w")));
 }
