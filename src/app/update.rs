@@ -204,6 +204,11 @@ fn solve_on_worker(
     edit: &Edit,
     check: &mut dyn FnMut() -> bool,
 ) -> Option<(Solver, Result<Equilibrium, SolveError>)> {
+    // A cancel that is already pending cancels this solve however fast it
+    // would be, so that a recorded cancel replays the same on any machine.
+    if check() {
+        return None;
+    }
     let (tx, rx) = mpsc::channel();
     let (from, from_loads) = (from.clone(), from_loads.to_vec());
     let (constraints, loads) = (edit.constraints.clone(), edit.loads.clone());
