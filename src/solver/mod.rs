@@ -156,9 +156,12 @@ pub struct Solver {
     factor: Factor,
     grad: Vec<f64>,
     gabs: Vec<f64>,
-    /// `sum_j |K_ij| |q_j|`: the forces a round-off change of the stored
-    /// unknowns can cause, the floor below which no residual can be pushed.
-    kabs: Vec<f64>,
+    /// Whether `k` holds the tangent assembled at the latest configuration
+    /// (no constraint applied yet): then the residual floor can be read off it.
+    k_fresh: bool,
+    /// The configuration and strain energy of the latest assembly.
+    fresh_q: Vec<f64>,
+    fresh_energy: f64,
 }
 
 /// Energy, residual and its scale at one configuration.
@@ -192,7 +195,9 @@ impl Solver {
             factor: Factor::default(),
             grad: vec![0.0; 3 * n],
             gabs: vec![0.0; 3 * n],
-            kabs: vec![0.0; 3 * n],
+            k_fresh: false,
+            fresh_q: Vec::new(),
+            fresh_energy: 0.0,
         })
     }
 
@@ -292,8 +297,8 @@ impl Solver {
         self.gabs.iter_mut().for_each(|g| *g = 0.0);
         if hessian {
             self.k.fill_zero();
-            self.kabs.iter_mut().for_each(|g| *g = 0.0);
         }
+        self.k_fresh = hessian;
         let mut energy = 0.0;
         for (e, &(a, b)) in self.elements.iter().zip(&self.pairs) {
             let qe = Self::element_q(q, a, b);
@@ -308,14 +313,25 @@ impl Solver {
             }
             if hessian {
                 self.k.add_element(a, b, &ev.hess);
-                for i in 0..6 {
-                    let row: f64 = (0..6).map(|j| ev.hess[(i, j)].abs() * qe[j].abs()).sum();
-                    let dof = if i < 3 { 3 * a + i } else { 3 * b + i - 3 };
-                    self.kabs[dof] += row;
-                }
             }
         }
+        if hessian {
+            self.fresh_q.clear();
+            self.fresh_q.extend_from_slice(q);
+            self.fresh_energy = energy;
+        }
         energy
+    }
+
+    /// Assembles forces and tangent at `q` unless the latest assembly was
+    /// already there (the equilibrium a solve ended on is where the next one
+    /// starts); returns the strain energy.
+    fn assemble_cached(&mut self, q: &[f64]) -> f64 {
+        if self.k_fresh && self.fresh_q == q {
+            self.fresh_energy
+        } else {
+            self.assemble(q, true)
+        }
     }
 
     /// Residual `grad - f` on free dofs into `r` (zero on fixed ones) after
@@ -333,7 +349,11 @@ impl Solver {
             r[i] = self.grad[i] - f[i];
             let a = r[i].abs();
             max_abs = max_abs.max(a);
-            if !(a <= tol * (self.gabs[i] + f[i].abs()) + 8.0 * f64::EPSILON * self.kabs[i] + atol) {
+            let bound = tol * (self.gabs[i] + f[i].abs()) + atol;
+            // Past the tolerance, allow the floor of the forces that a
+            // round-off change of the stored unknowns causes,
+            // sum_j |K_ij| |q_j| eps: no residual can be pushed below it.
+            if !(a <= bound || (self.k_fresh && a <= bound + 8.0 * f64::EPSILON * self.k.abs_row_dot(i, q))) {
                 converged = false;
             }
         }
@@ -399,7 +419,7 @@ impl Solver {
         }
 
         // Final residual over every dof the user left free.
-        let energy = self.assemble(&q, false);
+        let energy = self.assemble_cached(&q);
         let mut r = vec![0.0; 3 * n];
         let res = self.residual(energy, &q, &f1, &user_fixed, &mut r);
         report.residual = res.max_abs;
@@ -598,7 +618,7 @@ impl Solver {
     ) -> Result<(), SolveError> {
         let n3 = q.len();
         // Predictor: K_ff dq_f = -(r_f + K_fc dq_c) at the previous equilibrium.
-        let energy = self.assemble(q, true);
+        let energy = self.assemble_cached(q);
         let mut r = vec![0.0; n3];
         self.residual(energy, q, f, fixed, &mut r);
         let dc: Vec<f64> = (0..n3).map(|i| if fixed[i] { trial[i] - q[i] } else { 0.0 }).collect();
@@ -607,6 +627,7 @@ impl Solver {
         let mut rhs: Vec<f64> = (0..n3).map(|i| if fixed[i] { 0.0 } else { -(r[i] + kdc[i]) }).collect();
         let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
         self.k.apply_dirichlet(fixed, scale);
+            self.k_fresh = false;
         let mut stable = false;
         if self.factor.factor_modified(&self.k).is_ok() {
             stable = self.factor.is_positive_definite();
@@ -688,6 +709,7 @@ impl Solver {
             }
             let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
             self.k.apply_dirichlet(fixed, scale);
+            self.k_fresh = false;
             report.iterations += 1;
             negative_dir = None;
             let ok = self.factor.factor_modified(&self.k).is_ok();
@@ -913,6 +935,7 @@ impl Solver {
             self.residual(energy, q, &loads(lambda), fixed, &mut r);
             let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
             self.k.apply_dirichlet(fixed, scale);
+            self.k_fresh = false;
             if self.factor.factor(&self.k).is_err() {
                 radius *= 0.5;
                 continue;
@@ -944,6 +967,7 @@ impl Solver {
                 }
                 let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
                 self.k.apply_dirichlet(fixed, scale);
+            self.k_fresh = false;
                 if self.factor.factor(&self.k).is_err() {
                     break;
                 }
