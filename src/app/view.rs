@@ -68,15 +68,38 @@ impl Shape for Polyline<'_> {
             return;
         }
         let (w, h) = self.viewport.dots();
-        let dot = |i: usize| self.viewport.world_to_dot(self.coords.get(i));
+        // The transform, unrolled: dot = ((x - left) s, (top - y) s).
+        let left = self.viewport.x_bounds()[0];
+        let top = self.viewport.y_bounds()[1];
+        let s = self.viewport.scale;
+        let dot = |i: usize| {
+            let p = self.coords.get(i);
+            ((p.x - left) * s, (top - p.y) * s)
+        };
+        let (wf, hf) = (w as f64 - 0.5, h as f64 - 0.5);
+        let inside = |d: (f64, f64)| d.0 >= -0.5 && d.1 >= -0.5 && d.0 < wf && d.1 < hf;
         let mut prev = dot(0);
+        let mut last_dot = (usize::MAX, usize::MAX);
         if n == 1 {
             raster(prev, prev, w, h, painter, self.color);
         }
-        let last = if self.closed { n } else { n - 1 };
-        for i in 1..=last {
+        let end = if self.closed { n } else { n - 1 };
+        for i in 1..=end {
             let cur = dot(i % n);
-            raster(prev, cur, w, h, painter, self.color);
+            // Most segments of a long curve fall within one dot: paint it
+            // once, without clipping or stepping.
+            let a = (prev.0.round(), prev.1.round());
+            let b = (cur.0.round(), cur.1.round());
+            if a == b && inside(cur) {
+                let d = (b.0 as usize, b.1 as usize);
+                if d != last_dot {
+                    painter.paint(d.0, d.1, self.color);
+                    last_dot = d;
+                }
+            } else {
+                raster(prev, cur, w, h, painter, self.color);
+                last_dot = (usize::MAX, usize::MAX);
+            }
             prev = cur;
         }
     }
@@ -195,7 +218,7 @@ impl App {
         let closed = self.problem.curve.is_closed();
         let mut s = format!(
             "{model} · {theory} · length {} (rest {})",
-            round(self.state.length(closed), 4),
+            round(strided_length(self.state.as_slice(), closed), 4),
             round(self.problem.curve.length(), 4)
         );
         match &self.report {
@@ -330,6 +353,15 @@ impl App {
     }
 }
 
+/// Length of the polyline through `q = [x0, y0, t0, x1, ...]`, without
+/// allocating (the same sum as `State::length`).
+fn strided_length(q: &[f64], closed: bool) -> f64 {
+    let n = q.len() / 3;
+    let seg = |a: usize, b: usize| (q[3 * b] - q[3 * a]).hypot(q[3 * b + 1] - q[3 * a + 1]);
+    let open: f64 = (1..n).map(|i| seg(i - 1, i)).sum();
+    if closed && n > 1 { open + seg(n - 1, 0) } else { open }
+}
+
 /// A float rounded to `digits` decimals for display, without "-0".
 fn round(v: f64, digits: usize) -> String {
     let s = format!("{v:.digits$}");
@@ -405,6 +437,16 @@ mod tests {
         let ((x0, _), (x1, _)) = clip((-10.0, 5.0), (20.0, 5.0), r, r).unwrap();
         assert_eq!((x0, x1), (-0.5, 9.5));
         assert_eq!(clip((f64::NAN, 0.0), (1.0, 1.0), r, r), None);
+    }
+
+    #[test]
+    fn strided_length_is_the_state_length() {
+        let pts = [Point::new(0.0, 0.0), Point::new(3.0, 4.0), Point::new(3.0, 0.0)];
+        let st = crate::model::State::from_parts(&pts, &[0.0, 1.0, 2.0]).unwrap();
+        for closed in [false, true] {
+            assert!((strided_length(st.as_slice(), closed) - st.length(closed)).abs() < 1e-12);
+        }
+        assert_eq!(strided_length(st.as_slice(), true), 12.0);
     }
 
     #[test]
