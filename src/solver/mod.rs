@@ -627,20 +627,25 @@ impl Solver {
         let mut rhs: Vec<f64> = (0..n3).map(|i| if fixed[i] { 0.0 } else { -(r[i] + kdc[i]) }).collect();
         let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
         self.k.apply_dirichlet(fixed, scale);
-            self.k_fresh = false;
+        self.k_fresh = false;
         let mut stable = false;
         if self.factor.factor_modified(&self.k).is_ok() {
             stable = self.factor.is_positive_definite();
             report.iterations += 1;
             self.factor.solve_in_place(&mut rhs);
             let max_rot = (0..self.n).filter(|v| !fixed[3 * v + 2]).map(|v| rhs[3 * v + 2].abs()).fold(0.0, f64::max);
-            if self.model != ModelKind::Linear && max_rot > 1.0 {
-                return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
-            }
-            for i in 0..n3 {
-                if !fixed[i] {
-                    trial[i] = q[i] + rhs[i];
+            // A predictor that turns vertices by more than a radian, or that
+            // the factorisation could not resolve, is dropped: Newton starts
+            // from the prescribed values alone.
+            let usable = rhs.iter().all(|v| v.is_finite()) && (self.model == ModelKind::Linear || max_rot <= 1.0);
+            if usable {
+                for i in 0..n3 {
+                    if !fixed[i] {
+                        trial[i] = q[i] + rhs[i];
+                    }
                 }
+            } else {
+                stable = false;
             }
         }
         if trial.iter().any(|v| !v.is_finite()) {
