@@ -6,7 +6,7 @@ use crossterm::event::{
 };
 use flexcurve::app::{self, App};
 use flexcurve::playback::record::Recorder;
-use flexcurve::playback::{self, PlaybackError, Pos};
+use flexcurve::playback::{self, PlaybackError, Pos, Script};
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
 
@@ -210,4 +210,79 @@ fn a_recorded_session_replays_to_the_same_final_state() {
     assert_eq!(replay.final_scene.to_json(), live, "script:\n{text}");
     // And the session did change the curve (so the comparison means something).
     assert_ne!(live, App::new(scene(), None).unwrap().result_scene().to_json());
+}
+
+#[test]
+fn cancel_cancels_the_solve_of_the_event_before_it() {
+    let opened = App::new(scene(), None).unwrap().result_scene().to_json();
+    let out = playback::run(scene(), "3k\n@cancel\n@snapshot after", (80, 24)).unwrap();
+    assert_eq!(out.final_scene.to_json(), opened, "a cancelled move changes nothing");
+    assert!(out.frames[0].1.contains("cancelled"), "{}", out.frames[0].1);
+    // Without the cancel the same key does move the curve.
+    let moved = playback::run(scene(), "3k", (80, 24)).unwrap();
+    assert_ne!(moved.final_scene.to_json(), opened);
+    // Later solves are not cancelled.
+    let later = playback::run(scene(), "3k\n@cancel\n3k", (80, 24)).unwrap();
+    assert_eq!(later.final_scene.to_json(), moved.final_scene.to_json());
+}
+
+#[test]
+fn a_cancel_after_an_event_that_solves_nothing_is_an_error() {
+    for text in ["g\n@cancel\nk", "3k?\n@cancel"] {
+        match playback::run(scene(), text, (80, 24)) {
+            Err(PlaybackError::NothingToCancel { at }) => assert_eq!(at.column, 1, "{text}"),
+            other => panic!("{text}: expected NothingToCancel, got {other:?}"),
+        }
+    }
+}
+
+/// Hands out events; arms the editor's interrupt (which then cancels the
+/// next solve) when it hands out the event at index `arm_at`.
+struct Arming {
+    events: std::vec::IntoIter<Event>,
+    index: usize,
+    arm_at: usize,
+    armed: std::rc::Rc<std::cell::Cell<bool>>,
+}
+
+impl app::EventSource for Arming {
+    fn next_event(&mut self) -> std::io::Result<Option<Event>> {
+        if self.index == self.arm_at {
+            self.armed.set(true);
+        }
+        self.index += 1;
+        Ok(self.events.next())
+    }
+}
+
+#[test]
+fn a_recorded_cancel_replays_as_a_cancel() {
+    let size = (80, 24);
+    let events: Vec<Event> = Script::parse("2K 5l 3j").unwrap().steps().iter().filter_map(|s| match s {
+        playback::Step::Event(e) => Some(e.clone()),
+        _ => None,
+    }).collect();
+    let mut app = App::new(scene(), None).unwrap();
+    let armed = std::rc::Rc::new(std::cell::Cell::new(false));
+    // Cancel the solve of `l` (index 3: '2', 'K', '5', 'l').
+    let source = Arming { events: events.into_iter(), index: 0, arm_at: 3, armed: std::rc::Rc::clone(&armed) };
+    let mut recorder = Recorder::new(Vec::new(), source, size, "the built-in scene").unwrap();
+    let note = recorder.cancel_note();
+    let flag = std::rc::Rc::clone(&armed);
+    app.set_interrupt(move || {
+        let cancel = flag.replace(false);
+        if cancel {
+            note.note();
+        }
+        cancel
+    });
+    let mut terminal = Terminal::new(TestBackend::new(size.0, size.1)).unwrap();
+    app::run(&mut terminal, &mut app, &mut recorder, &mut |_, _| {}).unwrap();
+    let text = String::from_utf8(recorder.finish().unwrap()).unwrap();
+    assert!(text.contains("2K5l\n@cancel\n3j"), "{text}");
+    let replay = playback::run(scene(), text.as_str(), size).unwrap();
+    assert_eq!(replay.final_scene.to_json(), app.result_scene().to_json(), "{text}");
+    // The cancel mattered: without it the replay ends elsewhere.
+    let uncancelled = playback::run(scene(), text.replace("@cancel\n", "").as_str(), size).unwrap();
+    assert_ne!(uncancelled.final_scene.to_json(), app.result_scene().to_json());
 }

@@ -73,8 +73,10 @@ fn every_directive_in_the_table_parses() {
             if variant.contains('[') {
                 continue;
             }
-            let s = Script::parse(&variant).unwrap_or_else(|e| panic!("README directive `{variant}`: {e}"));
-            assert_eq!(s.len(), 1, "{variant}");
+            // `@cancel` follows the event whose solve it cancels.
+            let (text, steps) = if variant == "@cancel" { ("k\n@cancel".to_string(), 2) } else { (variant.clone(), 1) };
+            let s = Script::parse(&text).unwrap_or_else(|e| panic!("README directive `{variant}`: {e}"));
+            assert_eq!(s.len(), steps, "{variant}");
         }
     }
     // A directive with a key kind the table does not list is refused.

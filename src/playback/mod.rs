@@ -1,7 +1,7 @@
 //! Key scripts and headless playback.
 //!
 //! A key script (notation in [`script`]) is replayed through the editor's
-//! own run loop ([`crate::app::run`]) on a ratatui `TestBackend`: the same
+//! own run loop ([`crate::app::run()`]) on a ratatui `TestBackend`: the same
 //! keymap, update and view as the interactive editor, never a second
 //! implementation of editing. [`run`] returns the named screens
 //! (`@snapshot NAME`), the final screen and the final scene (the core's
@@ -67,6 +67,8 @@ pub enum PlaybackError {
     Size(u16, u16),
     #[error("the editor quit at {at} but the script goes on at {next}: remove the steps after the quit")]
     QuitEarly { at: Pos, next: Pos },
+    #[error("`@cancel` at {at}: the event before it started no solve to cancel")]
+    NothingToCancel { at: Pos },
     #[error("the snapshots of this script exceed {MAX_FRAME_TEXT} characters of screen text: take fewer or smaller ones")]
     TooMuchOutput,
     #[error("editor run loop: {0}")]
@@ -127,6 +129,8 @@ struct Shared {
     frames: Vec<(String, String)>,
     frame_text: usize,
     too_much: bool,
+    /// A `@cancel` whose event started no solve.
+    unused_cancel: Option<Pos>,
 }
 
 /// Feeds the script's events to the run loop; takes a snapshot of the last
@@ -137,18 +141,33 @@ struct ScriptSource<'a> {
     /// The position of the last event handed out.
     last: Pos,
     shared: Rc<RefCell<Shared>>,
+    /// Set when the event handed out is followed by `@cancel`: the editor's
+    /// interrupt check takes it and cancels that event's solve.
+    cancel: Rc<std::cell::Cell<bool>>,
+    /// Where that `@cancel` is.
+    cancel_at: Pos,
 }
 
 impl EventSource for ScriptSource<'_> {
     fn next_event(&mut self) -> io::Result<Option<Event>> {
+        if self.cancel.replace(false) {
+            self.shared.borrow_mut().unused_cancel = Some(self.cancel_at);
+            return Ok(None);
+        }
         while let Some(step) = self.script.steps().get(self.next) {
             let pos = self.script.position(self.next);
             self.next += 1;
             match step {
                 Step::Event(e) => {
                     self.last = pos;
+                    if let Some(Step::Cancel) = self.script.steps().get(self.next) {
+                        self.cancel.set(true);
+                        self.cancel_at = self.script.position(self.next);
+                    }
                     return Ok(Some(e.clone()));
                 }
+                // Taken care of with the event before it.
+                Step::Cancel => {}
                 Step::Snapshot(name) => {
                     let mut s = self.shared.borrow_mut();
                     s.frame_text += s.screen.len();
@@ -178,7 +197,19 @@ pub fn run(scene: Scene, script: impl IntoScript, size: (u16, u16)) -> Result<Pl
     let mut app = App::new(scene, None)?;
     let mut terminal = Terminal::new(TestBackend::new(w, h)).map_err(io::Error::other)?;
     let shared = Rc::new(RefCell::new(Shared::default()));
-    let mut source = ScriptSource { script: &script, next: 0, last: Pos::default(), shared: Rc::clone(&shared) };
+    let cancel = Rc::new(std::cell::Cell::new(false));
+    if script.steps().contains(&Step::Cancel) {
+        let flag = Rc::clone(&cancel);
+        app.set_interrupt(move || flag.replace(false));
+    }
+    let mut source = ScriptSource {
+        script: &script,
+        next: 0,
+        last: Pos::default(),
+        shared: Rc::clone(&shared),
+        cancel,
+        cancel_at: Pos::default(),
+    };
     let observer_shared = Rc::clone(&shared);
     let mut observer = move |_: &App, buf: &Buffer| {
         observer_shared.borrow_mut().screen = buffer_text(buf);
@@ -191,6 +222,10 @@ pub fn run(scene: Scene, script: impl IntoScript, size: (u16, u16)) -> Result<Pl
     let shared = std::mem::take(&mut *shared.borrow_mut());
     if shared.too_much {
         return Err(PlaybackError::TooMuchOutput);
+    }
+    // A cancel still pending after the last event: that event solved nothing.
+    if let Some(at) = shared.unused_cancel.or(source.cancel.get().then_some(source.cancel_at)) {
+        return Err(PlaybackError::NothingToCancel { at });
     }
     Ok(Playback { frames: shared.frames, final_scene: app.result_scene(), final_screen: shared.screen, quit })
 }
@@ -281,7 +316,14 @@ mod tests {
     fn snapshot_text_is_bounded() {
         let script = Script::parse("@snapshot a\n@snapshot b\n@snapshot c\nj").unwrap();
         let shared = Rc::new(RefCell::new(Shared { screen: "x".repeat(MAX_FRAME_TEXT / 2 + 1), ..Shared::default() }));
-        let mut source = ScriptSource { script: &script, next: 0, last: Pos::default(), shared: Rc::clone(&shared) };
+        let mut source = ScriptSource {
+            script: &script,
+            next: 0,
+            last: Pos::default(),
+            shared: Rc::clone(&shared),
+            cancel: Rc::default(),
+            cancel_at: Pos::default(),
+        };
         assert!(source.next_event().unwrap().is_none(), "the third snapshot passes the bound: playback stops");
         let s = shared.borrow();
         assert!(s.too_much);

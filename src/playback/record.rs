@@ -7,7 +7,9 @@
 //! session that ends badly still leaves its keys behind. The script starts
 //! with `@resize COLS ROWS` (the terminal's size when recording began), so
 //! that replaying it on the same scene with `flexcurve play` goes through the
-//! same layouts and mouse mappings and reaches the same final state.
+//! same layouts and mouse mappings and reaches the same final state. A solve
+//! cancelled with Esc or C-c is written as `@cancel` after the event that
+//! started it (see [`CancelNote`]).
 
 use std::io::{self, Write};
 use std::path::Path;
@@ -28,9 +30,28 @@ pub fn counts(event: &Event) -> bool {
     }
 }
 
+/// Tells a [`Recorder`] that the solve started by the last event was
+/// cancelled. The editor's interrupt check uses up the Esc or C-c that
+/// cancels a solve, so the recorder never reads that key: the check calls
+/// [`CancelNote::note`] instead, and the recorder writes `@cancel`.
+#[derive(Clone, Debug, Default)]
+pub struct CancelNote(std::rc::Rc<std::cell::Cell<bool>>);
+
+impl CancelNote {
+    /// The solve running now has been cancelled.
+    pub fn note(&self) {
+        self.0.set(true);
+    }
+
+    fn take(&self) -> bool {
+        self.0.replace(false)
+    }
+}
+
 /// An event source that writes what it passes on.
 pub struct Recorder<S: EventSource, W: Write> {
     inner: S,
+    cancelled: CancelNote,
     out: W,
     formatter: Formatter,
     /// The first write error; recording stops there, editing goes on.
@@ -73,7 +94,7 @@ impl<S: EventSource, W: Write> Recorder<S, W> {
     /// as `@resize`) to `out`; then records every event read through it.
     /// `scene` says in the header what the session was recorded on.
     pub fn new(out: W, inner: S, size: (u16, u16), scene: &str) -> io::Result<Self> {
-        let mut r = Recorder { inner, out, formatter: Formatter::new(), error: None };
+        let mut r = Recorder { inner, cancelled: CancelNote::default(), out, formatter: Formatter::new(), error: None };
         let mut text = String::new();
         r.formatter.comment(
             &format!("flexcurve key script recorded on {scene}"),
@@ -83,6 +104,20 @@ impl<S: EventSource, W: Write> Recorder<S, W> {
         r.out.write_all(text.as_bytes())?;
         r.out.flush()?;
         Ok(r)
+    }
+
+    /// The handle to give the editor's interrupt check (see [`CancelNote`]).
+    pub fn cancel_note(&self) -> CancelNote {
+        self.cancelled.clone()
+    }
+
+    /// Writes `@cancel` if the last event's solve was cancelled.
+    fn write_cancel(&mut self) {
+        if self.cancelled.take() {
+            let mut text = String::new();
+            self.formatter.push(&Step::Cancel, &mut text);
+            self.write(&text);
+        }
     }
 
     fn write(&mut self, text: &str) {
@@ -96,6 +131,7 @@ impl<S: EventSource, W: Write> Recorder<S, W> {
     /// Ends the last line and flushes; returns the first write error, if
     /// any happened while recording, and the writer.
     pub fn finish(mut self) -> io::Result<W> {
+        self.write_cancel();
         let mut text = String::new();
         self.formatter.finish(&mut text);
         self.write(&text);
@@ -108,6 +144,9 @@ impl<S: EventSource, W: Write> Recorder<S, W> {
 
 impl<S: EventSource, W: Write> EventSource for Recorder<S, W> {
     fn next_event(&mut self) -> io::Result<Option<Event>> {
+        // A cancel noted while the last event was handled comes before the
+        // next event.
+        self.write_cancel();
         let event = self.inner.next_event()?;
         if let Some(e) = &event
             && counts(e)

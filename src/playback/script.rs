@@ -40,6 +40,9 @@
 //! - `@resize COLS ROWS`: the terminal is resized (1..=[`MAX_SIZE`] each).
 //! - `@snapshot NAME`: record the screen at this point under NAME (letters,
 //!   digits, `_`, `-` and `.`, at most 64 characters, unique in a script).
+//! - `@cancel`: the solve started by the key or mouse event just before is
+//!   cancelled, as an Esc or C-c pressed while it runs does in the editor
+//!   (a recording writes it; the cancelling key itself is not a step).
 //!
 //! Errors carry the line and column (both 1-based, columns in characters)
 //! and say what was expected: an unknown key name is never silently dropped.
@@ -68,6 +71,10 @@ pub enum Step {
     Event(Event),
     /// Record the screen as it is after the steps before, under this name.
     Snapshot(String),
+    /// The solve that the event just before started was cancelled (Esc or
+    /// C-c while it ran; the editor uses up that key, so it is not a key of
+    /// the script). Playback cancels that solve, whatever its speed.
+    Cancel,
 }
 
 /// Where a step starts in the script's text, 1-based.
@@ -239,7 +246,7 @@ impl Parser {
             tokens.push((start + 1, chars[start..i].iter().collect()));
         }
         let pos = Pos { line, column: at + 1 };
-        let expected = "expected a directive: @mouse, @resize or @snapshot (write <At> for the `@` key)";
+        let expected = "expected a directive: @mouse, @resize, @snapshot or @cancel (write <At> for the `@` key)";
         let Some((col, name)) = tokens.first().cloned() else {
             return Err(err(line, at + 1, format!("empty directive: {expected}")));
         };
@@ -327,6 +334,19 @@ impl Parser {
                     return Err(err(line, *ncol, format!("snapshot name `{n}` is used twice in this script")));
                 }
                 self.push(pos, Step::Snapshot(n.clone()))
+            }
+            "cancel" => {
+                if let Some((xcol, x)) = args.first() {
+                    return Err(err(line, *xcol, format!("unexpected `{x}`: `@cancel` takes nothing")));
+                }
+                if !matches!(self.script.steps.last(), Some(Step::Event(_))) {
+                    return Err(err(
+                        line,
+                        col,
+                        "`@cancel` must follow the key or mouse event whose solve it cancels",
+                    ));
+                }
+                self.push(pos, Step::Cancel)
             }
             _ => Err(err(line, col, format!("unknown directive `@{name}`: {expected}"))),
         }
@@ -500,6 +520,7 @@ pub fn normalize(e: &Event) -> Event {
 pub fn format_step(step: &Step) -> Result<String, String> {
     match step {
         Step::Snapshot(name) => Ok(format!("@snapshot {name}")),
+        Step::Cancel => Ok("@cancel".into()),
         Step::Event(e) => format_event(e),
     }
 }
@@ -795,6 +816,16 @@ mod tests {
     }
 
     #[test]
+    fn cancel_follows_an_event() {
+        assert_eq!(steps("5k\n@cancel\nj"), vec![ch('5'), ch('k'), Step::Cancel, ch('j')]);
+        for bad in ["@cancel", "k\n@snapshot a\n@cancel", "k\n@cancel\n@cancel"] {
+            let e = error(bad);
+            assert!(e.message.contains("must follow"), "{bad}: {e}");
+        }
+        assert!(error("k\n@cancel now").message.contains("takes nothing"));
+    }
+
+    #[test]
     fn at_is_a_key_except_at_the_start_of_a_line() {
         assert_eq!(steps("a@b"), vec![ch('a'), ch('@'), ch('b')]);
         assert_eq!(steps("<At>a"), vec![ch('@'), ch('a')]);
@@ -973,7 +1004,15 @@ mod tests {
             }
 
             #[test]
-            fn recorded_events_round_trip(steps in prop::collection::vec(any_step(), 0..60)) {
+            fn recorded_events_round_trip(marked in prop::collection::vec((any_step(), any::<bool>()), 0..60)) {
+                // A recording writes @cancel right after the event whose solve was cancelled.
+                let steps: Vec<Step> = marked
+                    .into_iter()
+                    .flat_map(|(s, cancelled)| {
+                        let cancel = cancelled && matches!(s, Step::Event(_));
+                        std::iter::once(s).chain(cancel.then_some(Step::Cancel))
+                    })
+                    .collect();
                 let text = Script::from_steps(steps.clone()).to_notation();
                 let back = Script::parse(&text).map_err(|e| TestCaseError::fail(format!("{e}\n{text}")))?;
                 let expected: Vec<Step> = steps
