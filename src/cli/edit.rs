@@ -52,7 +52,6 @@ pub fn run(args: &Args) -> CliResult {
     // cancels it) wait in this queue for the loop.
     let queue: Queue = Rc::default();
     let waiting = Rc::clone(&queue);
-    app.set_interrupt(move || cancel_requested(&waiting));
     let mut recorder = match &args.record {
         Some(keys) => Some(
             Recorder::for_session(keys, args.scene.as_deref(), TerminalEvents::new(&queue), crossterm::terminal::size()?)
@@ -60,6 +59,15 @@ pub fn run(args: &Args) -> CliResult {
         ),
         None => None,
     };
+    // A cancel uses up its key, so the recording is told of it (@cancel).
+    let note = recorder.as_ref().map(Recorder::cancel_note);
+    app.set_interrupt(move || {
+        let cancel = cancel_requested(&waiting);
+        if cancel && let Some(n) = &note {
+            n.note();
+        }
+        cancel
+    });
     let mut plain = TerminalEvents::new(&queue);
     let events: &mut dyn EventSource = match recorder.as_mut() {
         Some(r) => r,
