@@ -23,7 +23,6 @@
 pub mod record;
 pub mod script;
 
-use std::borrow::Cow;
 use std::cell::RefCell;
 use std::io;
 use std::rc::Rc;
@@ -38,7 +37,7 @@ use crate::scene::{Scene, SceneError};
 
 pub use script::{Formatter, MAX_SIZE, Pos, Script, ScriptError, Step};
 
-/// At most this many characters of snapshot text in one playback (all
+/// At most this many bytes of snapshot text in one playback (all
 /// `@snapshot` screens together), so a script cannot exhaust memory.
 pub const MAX_FRAME_TEXT: usize = 64 << 20;
 
@@ -69,7 +68,7 @@ pub enum PlaybackError {
     QuitEarly { at: Pos, next: Pos },
     #[error("`@cancel` at {at}: the event before it started no solve to cancel")]
     NothingToCancel { at: Pos },
-    #[error("the snapshots of this script exceed {MAX_FRAME_TEXT} characters of screen text: take fewer or smaller ones")]
+    #[error("the snapshots of this script exceed {MAX_FRAME_TEXT} bytes of screen text: take fewer or smaller ones")]
     TooMuchOutput,
     #[error("editor run loop: {0}")]
     Io(#[from] io::Error),
@@ -77,30 +76,30 @@ pub enum PlaybackError {
 
 /// A key script given as text or already parsed.
 pub trait IntoScript {
-    fn into_script(self) -> Result<Cow<'static, Script>, ScriptError>;
+    fn into_script(self) -> Result<Script, ScriptError>;
 }
 
 impl IntoScript for &str {
-    fn into_script(self) -> Result<Cow<'static, Script>, ScriptError> {
-        Script::parse(self).map(Cow::Owned)
+    fn into_script(self) -> Result<Script, ScriptError> {
+        Script::parse(self)
     }
 }
 
 impl IntoScript for &String {
-    fn into_script(self) -> Result<Cow<'static, Script>, ScriptError> {
+    fn into_script(self) -> Result<Script, ScriptError> {
         self.as_str().into_script()
     }
 }
 
 impl IntoScript for &Script {
-    fn into_script(self) -> Result<Cow<'static, Script>, ScriptError> {
-        Ok(Cow::Owned(self.clone()))
+    fn into_script(self) -> Result<Script, ScriptError> {
+        Ok(self.clone())
     }
 }
 
 impl IntoScript for Script {
-    fn into_script(self) -> Result<Cow<'static, Script>, ScriptError> {
-        Ok(Cow::Owned(self))
+    fn into_script(self) -> Result<Script, ScriptError> {
+        Ok(self)
     }
 }
 
