@@ -47,6 +47,13 @@ fn giant_counts_are_clamped_by_the_keymap_and_do_not_hang() {
     // The cap is where the count stops growing: one less is a different move.
     let below = playback::run(scene(), "9998k", (80, 24)).unwrap();
     assert_ne!(state_json(&below), state_json(&capped), "9998k and 9999k must differ for the cap test to mean anything");
+    // Every command that takes a count finishes with a giant one (a move,
+    // moment or rotation that far fails to converge and leaves the curve).
+    for key in ["u", "<C-r>", "G", "<Tab>", "<S-Tab>", "+", "-", "<C-Left>", "H", "m", "r"] {
+        let out = playback::run(scene(), format!("99999999{key}").as_str(), (80, 24))
+            .unwrap_or_else(|e| panic!("99999999{key}: {e}"));
+        assert!(out.final_scene.state.is_some(), "99999999{key}");
+    }
 }
 
 #[test]
