@@ -204,10 +204,22 @@ fn invert_pivot(d: &Matrix3<f64>, scale: f64, modify: bool) -> Option<(Matrix3<f
     // to cancellation in the Schur complements of a long chain; with
     // `modify` they are raised to it, so the factor stays finite.
     const FLOOR: f64 = 1e-12;
-    if let Some(ch) = d.cholesky() {
-        let l = ch.l_dirty();
-        let (lo, hi) = (0..3).map(|i| l[(i, i)] * l[(i, i)]).fold((f64::INFINITY, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
-        if !modify || lo > 1e3 * FLOOR * hi {
+    // Fast path: positive definite by Sylvester's criterion (leading minors),
+    // and well conditioned enough (det > c tr^3 implies lambda_min > c
+    // lambda_max); then the inverse is the adjugate over the determinant.
+    let (a, b, c) = (d[(0, 0)], d[(0, 1)], d[(0, 2)]);
+    let (e, f, i) = (d[(1, 1)], d[(1, 2)], d[(2, 2)]);
+    let (co00, co01, co02) = (e * i - f * f, c * f - b * i, b * f - c * e);
+    let det = a * co00 + b * co01 + c * co02;
+    let tr = a + e + i;
+    let bound = if modify { 1e3 * FLOOR } else { 1e-15 };
+    if a > 0.0 && a * e - b * b > 0.0 && det > bound * tr * tr * tr {
+        let (co11, co12, co22) = (a * i - c * c, b * c - a * f, a * e - b * b);
+        let inv = Matrix3::new(co00, co01, co02, co01, co11, co12, co02, co12, co22) / det;
+        return Some((inv, 0, None));
+    }
+    if !modify {
+        if let Some(ch) = d.cholesky() {
             return Some((ch.inverse(), 0, None));
         }
     }

@@ -231,20 +231,17 @@ pub fn evaluate(model: ModelKind, rest: &ElementRest, q: &[f64; 6], q0: &[f64; 6
     for i in 0..6 {
         grad[i] = (0..3).map(|s| jac[s][i] * us[s]).sum();
     }
+    // hess = J^T U_ss J, through M = U_ss J.
+    let mut m = [[0.0; 6]; 3];
+    for s in 0..3 {
+        for i in 0..6 {
+            m[s][i] = uss[s][0] * jac[0][i] + uss[s][1] * jac[1][i] + uss[s][2] * jac[2][i];
+        }
+    }
     let mut hess = Mat6::zeros();
     for i in 0..6 {
         for j in i..6 {
-            let mut acc = 0.0;
-            for s in 0..3 {
-                let js = jac[s][i];
-                if js == 0.0 {
-                    continue;
-                }
-                for s2 in 0..3 {
-                    acc += js * uss[s][s2] * jac[s2][j];
-                }
-            }
-            hess[(i, j)] = acc;
+            hess[(i, j)] = jac[0][i] * m[0][j] + jac[1][i] * m[1][j] + jac[2][i] * m[2][j];
         }
     }
 
