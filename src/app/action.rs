@@ -47,6 +47,7 @@ pub enum Action {
     CycleModel,
     ToggleTheory,
     ToggleGhost,
+    ToggleImage,
     ZoomIn,
     ZoomOut,
     PanLeft,

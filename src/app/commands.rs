@@ -53,6 +53,7 @@ pub const COMMANDS: &[Command] = &[
     cmd("cycle-model", Action::CycleModel, &["s"], "switch model: nonlinear, corotational, linear"),
     cmd("toggle-theory", Action::ToggleTheory, &["b"], "switch beam theory: Euler-Bernoulli / Timoshenko"),
     cmd("toggle-ghost", Action::ToggleGhost, &["v"], "show / hide the rest shape as a ghost"),
+    cmd("toggle-image", Action::ToggleImage, &["i"], "show / hide the scene's attached image under the curve"),
     cmd("zoom-in", Action::ZoomIn, &["+", "="], "zoom in"),
     cmd("zoom-out", Action::ZoomOut, &["-"], "zoom out"),
     cmd("pan-left", Action::PanLeft, &["<C-Left>"], "pan the view left"),

@@ -10,6 +10,7 @@
 
 pub mod action;
 pub mod commands;
+pub mod image_layer;
 pub mod keymap;
 pub mod run;
 pub mod transform;
@@ -107,6 +108,8 @@ pub struct App {
     pub(crate) message: Option<Message>,
     pub(crate) last_solve: Option<SolveInfo>,
     pub(crate) ghost: bool,
+    /// The scene's attached image (issue 6), shown under the curve by `i`.
+    pub(crate) image: Option<image_layer::ImageLayer>,
     pub(crate) quit: bool,
     pub(crate) drag: Option<Drag>,
     pub(crate) busy: bool,
@@ -161,6 +164,10 @@ impl App {
             ),
         };
         let selected = problem.curve.vertex_count() - 1;
+        let (image, message) = match image_layer::ImageLayer::from_scene(&scene, path.as_deref(), &problem.curve) {
+            Ok(image) => (image, message),
+            Err(text) => (None, message.or(Some(Message { text, error: true }))),
+        };
         let mut app = App {
             scene,
             path,
@@ -178,6 +185,7 @@ impl App {
             message,
             last_solve,
             ghost: false,
+            image,
             quit: false,
             drag: None,
             busy: false,

@@ -119,6 +119,10 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
             app.apply_edit(e, &label);
         }
         Action::ToggleGhost => app.ghost = !app.ghost,
+        Action::ToggleImage => match &mut app.image {
+            Some(layer) => layer.visible = !layer.visible,
+            None => app.fail("no image attached: add \"image\": {\"path\": \"strip.png\", \"width\": 20} to the scene".into()),
+        },
         Action::ZoomIn => app.view = app.view.zoomed(ZOOM_STEP.powf(n.min(50.0)), app.view.center),
         Action::ZoomOut => app.view = app.view.zoomed(ZOOM_STEP.powf(-n.min(50.0)), app.view.center),
         Action::PanLeft => app.pan(-n, 0.0),

@@ -412,6 +412,9 @@ impl Widget for &App {
                     ctx.draw(&curve);
                 })
                 .render(canvas, buf);
+            if let Some(image) = self.image.as_ref().filter(|i| i.visible) {
+                image.draw(&self.state, &vp, self.monochrome, buf);
+            }
             self.draw_markers(&vp, buf);
         }
         let row = |i: u16, n: u16| Rect::new(area.x, area.y + area.height - status_rows + i, area.width, n);
