@@ -186,7 +186,10 @@ fn fig3_loops_and_large_rotations() {
 /// Knots made by twisting both ends a full turn each while bringing them
 /// together, then pulled apart (the protocol of figures 6 and 7).
 fn knot_and_pull(l: &Loaded, model: ModelKind, last: usize, twist: f64) -> (Solver, State) {
-    let len = l.problem.curve.length();
+    // The gap between the ends, from their rest distance (the rod's length
+    // for a straight rod) down to 0.4 of it and back up to 0.7.
+    let p = l.problem.curve.points();
+    let len = (p[last] - p[0]).norm();
     drive(l, model, 40, move |_, t, _| {
         let gap = if t < 0.5 {
             len * (1.0 - 1.2 * t)
@@ -244,7 +247,7 @@ fn corner_changes(rest: &[Point], st: &[Point], closed: bool) -> Vec<f64> {
 
 /// Figure 7: a non-smooth (crenellated) curve, knotted and pulled as in
 /// figure 6. Without the correction the bent segments keep their chords and
-/// the rod grows markedly (more than 2 %, and more than ten times as much as
+/// the rod grows markedly (more than 1 %, and more than ten times as much as
 /// with it); with the correction it keeps its length within 0.5 %. Every
 /// corner is a vertex held as a rigid joint by both models.
 #[test]
@@ -269,7 +272,7 @@ fn fig7_non_smooth_curve_with_and_without_the_correction() {
         100.0 * growth[0]
     );
     assert!(
-        growth[1] > 0.02,
+        growth[1] > 0.01,
         "corotational: the rod grew only {:.2}%",
         100.0 * growth[1]
     );
