@@ -30,7 +30,7 @@ use std::rc::Rc;
 use crossterm::event::Event;
 use ratatui::Terminal;
 use ratatui::backend::TestBackend;
-use ratatui::buffer::Buffer;
+use ratatui::buffer::{Buffer, CellWidth};
 
 use crate::app::{self, App, EventSource};
 use crate::scene::{Scene, SceneError};
@@ -104,14 +104,20 @@ impl IntoScript for Script {
 }
 
 /// The text of a drawn buffer: one line per row, trailing blanks trimmed,
-/// each line ending with `\n`.
+/// each line ending with `\n`; a wide symbol (two columns) is written once.
 pub fn buffer_text(buf: &Buffer) -> String {
     let area = buf.area;
     let mut out = String::with_capacity((area.width as usize + 1) * area.height as usize);
     for y in area.top()..area.bottom() {
         let start = out.len();
+        // Cells covered by a wide symbol (two columns) are not text.
+        let mut hidden: u16 = 0;
         for x in area.left()..area.right() {
-            out.push_str(buf[(x, y)].symbol());
+            let cell = &buf[(x, y)];
+            if hidden == 0 {
+                out.push_str(cell.symbol());
+            }
+            hidden = hidden.max(cell.cell_width()).saturating_sub(1);
         }
         let trimmed = out[start..].trim_end().len();
         out.truncate(start + trimmed);
@@ -310,6 +316,12 @@ pub fn stable_state(scene: &Scene) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn buffer_text_writes_wide_symbols_once_and_trims_lines() {
+        let buf = Buffer::with_lines(["a\u{4e2d}b  ", "   ", "x"]);
+        assert_eq!(buffer_text(&buf), "a\u{4e2d}b\n\nx\n");
+    }
 
     #[test]
     fn snapshot_text_is_bounded() {
