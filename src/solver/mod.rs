@@ -661,6 +661,20 @@ impl Solver {
     /// Largest change of an element's relative rotation between two states:
     /// a sub-step must follow the curve continuously, never jump a turn.
     fn max_relative_rotation_change(&self, a: &[f64], b: &[f64]) -> f64 {
+        // Cheap bound first: a relative rotation changes by at most the
+        // rotation of its vertex plus that of its chord. A chord no shorter
+        // than l0 / 2 whose ends move by at most `mv` each turns by at most
+        // (pi / 2) 2 mv / (l0 / 2) = 2 pi mv / l0.
+        let (mut rot, mut mv) = (0.0f64, 0.0f64);
+        for v in 0..self.n {
+            rot = rot.max((b[3 * v + 2] - a[3 * v + 2]).abs());
+            mv = mv.max((b[3 * v] - a[3 * v]).hypot(b[3 * v + 1] - a[3 * v + 1]));
+        }
+        let min_l0 = self.elements.iter().map(|e| e.l0).fold(f64::INFINITY, f64::min);
+        let chord_turn = std::f64::consts::PI * 2.0 * mv / min_l0;
+        if rot + chord_turn < 0.5 {
+            return rot + chord_turn;
+        }
         let mut worst: f64 = 0.0;
         for (e, &(i, j)) in self.elements.iter().zip(&self.pairs) {
             let q0 = Self::element_q(&self.rest_q, i, j);
