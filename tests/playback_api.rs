@@ -293,3 +293,18 @@ fn a_recorded_cancel_replays_as_a_cancel() {
     let uncancelled = playback::run(scene(), text.replace("@cancel\n", "").as_str(), size).unwrap();
     assert_ne!(uncancelled.final_scene.to_json(), app.result_scene().to_json());
 }
+
+#[test]
+fn the_recorder_counts_the_events_the_editor_counts() {
+    // App::handle_event keeps its own list of the events it acts on; the
+    // recorder's rule must agree with it on every kind of event.
+    let mut app = App::new(scene(), None).unwrap();
+    app.start_recording();
+    let events = session((10, 10));
+    for e in &events {
+        app.handle_event(e);
+    }
+    let recorded: Vec<Event> = events.iter().filter(|e| flexcurve::playback::record::counts(e)).cloned().collect();
+    assert_eq!(app.recorded_events(), recorded.as_slice());
+    assert!(recorded.len() < events.len(), "the session has events that do not count");
+}
