@@ -5,7 +5,7 @@
 
 use std::f64::consts::PI;
 
-use flexcurve::model::{Constraints, Curve, Dof, Point, Problem, State, Vector};
+use flexcurve::model::{Curve, Dof, Point, Problem, State, Vector};
 use flexcurve::solver::{Solver, Step};
 use flexcurve::warp::{Canvas, Mesh, Rect, Resolution, Ribbon, Texture, View, paisley, render, sample_grid};
 

@@ -79,8 +79,8 @@ impl Level {
                 let (i0, i1) = (2 * i, (2 * i + 1).min(self.w - 1));
                 let mut sum = [0u16; 4];
                 for t in [j0 * self.w + i0, j0 * self.w + i1, j1 * self.w + i0, j1 * self.w + i1] {
-                    for k in 0..4 {
-                        sum[k] += self.texels[t][k] as u16;
+                    for (acc, v) in sum.iter_mut().zip(self.texels[t]) {
+                        *acc += v as u16;
                     }
                 }
                 texels.push(sum.map(|v| ((v + 2) / 4) as u8));
@@ -303,7 +303,7 @@ pub fn render(texture: &Texture, mesh: &Mesh, view: &View) -> Canvas {
             for (px, (out, (t, b))) in row.chunks_exact_mut(4).zip(quads).enumerate() {
                 let ids = [t[0], t[1], b[0], b[1]];
                 if ids != [EMPTY; 4] {
-                    out.copy_from_slice(&unpremultiply(resolve(&band, texture, ids, px, ly)));
+                    out.copy_from_slice(&unpremultiply(resolve(band, texture, ids, px, ly)));
                 }
             }
         }
@@ -388,7 +388,7 @@ pub fn sample_grid(texture: &Texture, mesh: &Mesh, cols: usize, rows: usize, wor
                 let top = 2 * ly * band.w + 2 * px;
                 let d = band.data;
                 let ids = [d[top], d[top + 1], d[top + band.w], d[top + band.w + 1]];
-                let p = resolve(&band, texture, ids, px, ly);
+                let p = resolve(band, texture, ids, px, ly);
                 let cell = &mut sums[r * cols + px / K];
                 for k in 0..4 {
                     cell[k] += p[k];
@@ -421,8 +421,8 @@ fn for_each_band(mesh: &Mesh, view: &View, mut f: impl FnMut(&Band)) {
     let bands = h.div_ceil(band_rows);
     let mut buckets: Vec<Vec<u32>> = vec![Vec::new(); bands];
     for (id, t) in tris.iter().enumerate() {
-        for b in t.rows.start / band_rows..t.rows.end.div_ceil(band_rows) {
-            buckets[b].push(id as u32);
+        for bucket in &mut buckets[t.rows.start / band_rows..t.rows.end.div_ceil(band_rows)] {
+            bucket.push(id as u32);
         }
     }
     let mut data = vec![EMPTY; w * band_rows];
