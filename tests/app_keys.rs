@@ -338,3 +338,16 @@ fn the_view_follows_a_vertex_moved_off_the_canvas() {
     assert!(vp.world_to_cell(a.state().point(39)).is_some(), "the view was fitted again");
     assert!(vp.world_to_cell(a.state().point(0)).is_some());
 }
+
+#[test]
+fn solving_shows_first_only_when_it_may_take_long() {
+    let mut a = default_app();
+    assert!(!a.expects_slow_solve(&key('k')), "timings off (tests, playback): never");
+    a.set_show_timing(true);
+    assert!(!a.expects_slow_solve(&key('k')), "a small move of a 40-vertex curve is quick");
+    assert!(!a.expects_slow_solve(&key('g')), "a selection does not solve");
+    drive(&mut a, keys("1"));
+    assert!(!a.expects_slow_solve(&key('2')), "a digit does not solve");
+    drive(&mut a, keys("2"));
+    assert!(a.expects_slow_solve(&key('r')), "a count of 12 rotations may take long");
+}

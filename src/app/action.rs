@@ -76,3 +76,35 @@ pub enum Action {
     ZoomInAt { col: u16, row: u16 },
     ZoomOutAt { col: u16, row: u16 },
 }
+
+impl Action {
+    /// Whether the action changes the mechanics, and so runs a solve.
+    pub fn solves(self) -> bool {
+        use Action::*;
+        matches!(
+            self,
+            MoveLeft
+                | MoveDown
+                | MoveUp
+                | MoveRight
+                | MoveLeftLarge
+                | MoveDownLarge
+                | MoveUpLarge
+                | MoveRightLarge
+                | PinPosition
+                | PinRotation
+                | PinX
+                | PinY
+                | Clamp
+                | Unpin
+                | RotateCcw
+                | RotateCw
+                | MomentCcw
+                | MomentCw
+                | ClearMoment
+                | CycleModel
+                | ToggleTheory
+                | MouseDrag { .. }
+        )
+    }
+}

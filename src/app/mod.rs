@@ -330,17 +330,21 @@ impl App {
         self.scene.edited(&self.problem, Some(&self.state), self.report.as_ref())
     }
 
-    /// Would this event start a solve that may take long? (Then the run
-    /// loop shows "solving..." first.)
+    /// Would this event start a solve that may take long? Then the run
+    /// loop shows "solving..." first. Only with timings on (interactive):
+    /// an event that solves (peeked through a copy of the keymap) on a curve
+    /// of 500+ vertices, after a solve over 30 ms, or with a count of 10+.
     pub fn expects_slow_solve(&self, event: &Event) -> bool {
-        let slow = self.last_solve.as_ref().is_some_and(|s| s.elapsed > Duration::from_millis(30))
-            || self.problem.curve.vertex_count() >= 5000;
-        let input = match event {
-            Event::Key(k) => k.kind == crossterm::event::KeyEventKind::Press && self.mode == Mode::Normal,
-            Event::Mouse(m) => matches!(m.kind, crossterm::event::MouseEventKind::Drag(_)),
-            _ => false,
+        if !self.show_timing {
+            return false;
+        }
+        let mapped = self.keys.clone().map_event_all(&self.mode, event);
+        let solves = |a: &Action| a.solves() && (self.drag.is_some() || !matches!(a, Action::MouseDrag { .. }));
+        let Some(count) = mapped.iter().find(|(a, _)| solves(a)).map(|(_, c)| c.unwrap_or(1)) else {
+            return false;
         };
-        self.show_timing && slow && input
+        let slow = self.last_solve.as_ref().is_some_and(|s| s.elapsed > Duration::from_millis(30));
+        slow || count >= 10 || self.problem.curve.vertex_count() >= 500
     }
 
     pub(crate) fn fitted_view(&self) -> View {
