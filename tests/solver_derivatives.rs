@@ -213,3 +213,42 @@ fn rigid_motions_cost_nothing() {
         }
     }
 }
+
+/// The assembly of a long chain (split over two threads) equals the plain sum
+/// of its element forces and tangents, vertex by vertex.
+#[test]
+fn long_assembly_equals_the_sum_of_its_elements() {
+    let mut rng = Rng::new(21);
+    for closed in [false, true] {
+        let n = 9001;
+        let curve = jagged_curve(&mut rng, n, closed);
+        let mat = Material::default();
+        let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+        let state = random_state(&mut rng, &curve);
+        let q = state.as_slice();
+        let g = solver.internal_forces(q);
+        let k = solver.tangent(q);
+        let mut g_ref = vec![0.0; 3 * n];
+        let mut diag_ref = vec![nalgebra::Matrix3::<f64>::zeros(); n];
+        let pts = curve.points();
+        let segments: Vec<(usize, usize)> = curve.segments().collect();
+        for (a, b) in segments {
+            let rest = ElementRest::new(pts[a].coords, pts[b].coords, &mat);
+            let qe = [q[3 * a], q[3 * a + 1], q[3 * a + 2], q[3 * b], q[3 * b + 1], q[3 * b + 2]];
+            let q0 = [pts[a].x, pts[a].y, 0.0, pts[b].x, pts[b].y, 0.0];
+            let ev = element::evaluate(ModelKind::Nonlinear, &rest, &qe, &q0);
+            for i in 0..3 {
+                g_ref[3 * a + i] += ev.grad[i];
+                g_ref[3 * b + i] += ev.grad[3 + i];
+            }
+            diag_ref[a] += ev.hess.fixed_view::<3, 3>(0, 0);
+            diag_ref[b] += ev.hess.fixed_view::<3, 3>(3, 3);
+        }
+        for i in 0..3 * n {
+            assert!((g[i] - g_ref[i]).abs() <= 1e-12 * (1.0 + g_ref[i].abs()), "closed={closed}: force {i}");
+        }
+        for v in 0..n {
+            assert!((k.diag[v] - diag_ref[v]).amax() <= 1e-12 * (1.0 + diag_ref[v].amax()), "closed={closed}: block {v}");
+        }
+    }
+}

@@ -299,11 +299,39 @@ impl Solver {
             self.k.fill_zero();
         }
         self.k_fresh = hessian;
-        let mut energy = 0.0;
-        for (e, &(a, b)) in self.elements.iter().zip(&self.pairs) {
-            let qe = Self::element_q(q, a, b);
-            let q0 = Self::element_q(&self.rest_q, a, b);
-            let ev = element::evaluate(self.model, e, &qe, &q0);
+        let closed = self.k.corner.is_some();
+        // Elements joining (e, e + 1); a closed curve's last one closes it.
+        let open = if closed { self.elements.len() - 1 } else { self.elements.len() };
+        let ctx = RunContext { model: self.model, q, rest_q: &self.rest_q, hessian };
+        let mut energy;
+        if open >= PARALLEL_ELEMENTS {
+            // Two halves on two threads, each writing its own vertices; the
+            // first half's contributions to the vertex they share are merged
+            // after.
+            let mid = open / 2;
+            let (d1, d2) = self.k.diag.split_at_mut(mid);
+            let (l1, l2) = self.k.lower.split_at_mut(mid);
+            let (g1, g2) = self.grad.split_at_mut(3 * mid);
+            let (a1, a2) = self.gabs.split_at_mut(3 * mid);
+            let (e1, e2) = self.elements[..open].split_at(mid);
+            let (first, second) = std::thread::scope(|scope| {
+                let h = scope.spawn(|| assemble_run(&ctx, e2, mid, d2, l2, g2, a2));
+                let first = assemble_run(&ctx, e1, 0, d1, l1, g1, a1);
+                (first, h.join().expect("assembly thread"))
+            });
+            energy = first.energy + second.energy;
+            self.k.diag[mid] += first.diag_last;
+            for k in 0..3 {
+                self.grad[3 * mid + k] += first.grad_last[k];
+                self.gabs[3 * mid + k] += first.gabs_last[k];
+            }
+        } else {
+            energy = assemble_run(&ctx, &self.elements[..open], 0, &mut self.k.diag, &mut self.k.lower, &mut self.grad, &mut self.gabs).energy;
+        }
+        if closed {
+            let (a, b) = self.pairs[open];
+            let e = &self.elements[open];
+            let ev = element::evaluate(self.model, e, &Self::element_q(q, a, b), &Self::element_q(&self.rest_q, a, b));
             energy += ev.energy;
             for k in 0..3 {
                 self.grad[3 * a + k] += ev.grad[k];
@@ -1044,6 +1072,69 @@ impl Solver {
         }
         Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN })
     }
+}
+
+/// Curves with at least this many open elements are assembled on two threads.
+const PARALLEL_ELEMENTS: usize = 4096;
+
+/// What an assembly run reads.
+struct RunContext<'a> {
+    model: ModelKind,
+    q: &'a [f64],
+    rest_q: &'a [f64],
+    hessian: bool,
+}
+
+/// What an assembly run adds to the vertex just past its slices.
+struct RunPartial {
+    energy: f64,
+    diag_last: nalgebra::Matrix3<f64>,
+    grad_last: [f64; 3],
+    gabs_last: [f64; 3],
+}
+
+/// Assembles the elements `first + e` joining vertices `(first + e, first +
+/// e + 1)` into slices that start at vertex `first`; contributions to the
+/// vertex just past the slices are returned apart.
+fn assemble_run(
+    ctx: &RunContext<'_>,
+    elements: &[ElementRest],
+    first: usize,
+    diag: &mut [nalgebra::Matrix3<f64>],
+    lower: &mut [nalgebra::Matrix3<f64>],
+    grad: &mut [f64],
+    gabs: &mut [f64],
+) -> RunPartial {
+    let mut out =
+        RunPartial { energy: 0.0, diag_last: nalgebra::Matrix3::zeros(), grad_last: [0.0; 3], gabs_last: [0.0; 3] };
+    for (la, e) in elements.iter().enumerate() {
+        let (a, b) = (first + la, first + la + 1);
+        let ev = element::evaluate(ctx.model, e, &Solver::element_q(ctx.q, a, b), &Solver::element_q(ctx.rest_q, a, b));
+        out.energy += ev.energy;
+        let lb = la + 1;
+        let inside = lb < diag.len();
+        for k in 0..3 {
+            grad[3 * la + k] += ev.grad[k];
+            gabs[3 * la + k] += ev.grad[k].abs();
+            if inside {
+                grad[3 * lb + k] += ev.grad[3 + k];
+                gabs[3 * lb + k] += ev.grad[3 + k].abs();
+            } else {
+                out.grad_last[k] += ev.grad[3 + k];
+                out.gabs_last[k] += ev.grad[3 + k].abs();
+            }
+        }
+        if ctx.hessian {
+            diag[la] += ev.hess.fixed_view::<3, 3>(0, 0);
+            lower[la] += ev.hess.fixed_view::<3, 3>(3, 0);
+            if inside {
+                diag[lb] += ev.hess.fixed_view::<3, 3>(3, 3);
+            } else {
+                out.diag_last += ev.hess.fixed_view::<3, 3>(3, 3);
+            }
+        }
+    }
+    out
 }
 
 /// Global load vector from a list of loads.
