@@ -24,7 +24,7 @@ pub struct DragFigures {
     pub iteration: Duration,
     /// Median time of one bare block factorisation + solve.
     pub factor_solve: Duration,
-    /// Median time of one faer sparse Cholesky (numeric) + solve.
+    /// Median time of one faer sparse Cholesky (analysis included) + solve.
     pub faer_factor_solve: Option<Duration>,
 }
 
@@ -123,8 +123,9 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
     })
 }
 
-/// faer's sparse Cholesky on the same matrix: symbolic analysis once, then
-/// numeric factorisation + solve, timed.
+/// faer's general sparse Cholesky (ordering, symbolic and numeric
+/// factorisation) + solve on the same matrix, timed; `None` when faer finds
+/// the matrix not positive definite (at 100,000 vertices round-off does).
 fn faer_factor_solve(k: &crate::solver::blocks::BlockTridiag, rhs: &[f64], reps: usize) -> Option<Duration> {
     use faer::sparse::{SparseColMat, Triplet};
     let n = k.n();
