@@ -148,17 +148,17 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
         }
         Action::CommandLine => app.mode = Mode::CommandLine(String::new()),
         Action::CommandInsert(c) => {
-            if let Mode::CommandLine(s) = &mut app.mode {
-                if s.len() < 4096 {
-                    s.push(c);
-                }
+            if let Mode::CommandLine(s) = &mut app.mode
+                && s.len() < 4096
+            {
+                s.push(c);
             }
         }
         Action::CommandBackspace => {
-            if let Mode::CommandLine(s) = &mut app.mode {
-                if s.pop().is_none() {
-                    app.mode = Mode::Normal;
-                }
+            if let Mode::CommandLine(s) = &mut app.mode
+                && s.pop().is_none()
+            {
+                app.mode = Mode::Normal;
             }
         }
         Action::CommandExecute => {
@@ -338,6 +338,8 @@ impl App {
         self.state = snap.state;
         self.report = snap.report;
         self.selected = snap.selected.min(self.problem.curve.vertex_count() - 1);
+        // The time shown was the last solve's, not this state's.
+        self.last_solve = None;
         self.dirty = true;
     }
 
@@ -512,18 +514,18 @@ impl App {
         let Some(drag) = &self.drag else { return };
         let v = drag.vertex;
         let to = vp.cell_to_world(col, row);
-        if self.move_vertex_to(v, to, false) {
-            if let Some(d) = &mut self.drag {
-                d.moved = true;
-            }
+        if self.move_vertex_to(v, to, false)
+            && let Some(d) = &mut self.drag
+        {
+            d.moved = true;
         }
     }
 
     fn mouse_release(&mut self) {
-        if let Some(d) = self.drag.take() {
-            if d.moved {
-                self.push_undo(d.before);
-            }
+        if let Some(d) = self.drag.take()
+            && d.moved
+        {
+            self.push_undo(d.before);
         }
     }
 

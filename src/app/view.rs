@@ -224,10 +224,8 @@ impl App {
         match &self.report {
             Some(r) => {
                 s += &format!(" · {} it · res {}", r.iterations, self.residual_text(r.residual));
-                if self.show_timing {
-                    if let Some(info) = &self.last_solve {
-                        s += &format!(" · {:.1} ms", info.elapsed.as_secs_f64() * 1e3);
-                    }
+                if let (true, Some(info)) = (self.show_timing, &self.last_solve) {
+                    s += &format!(" · {:.1} ms", info.elapsed.as_secs_f64() * 1e3);
                 }
             }
             None => s += " · not solved",
@@ -238,7 +236,13 @@ impl App {
     /// Residuals below 1e-8 vary in their last digits across platforms, so
     /// the deterministic display (timings off) only says they are small.
     fn residual_text(&self, r: f64) -> String {
-        if !self.show_timing && r < 1e-8 { "<1e-8".into() } else { format!("{r:.1e}") }
+        if r == 0.0 {
+            "0".into()
+        } else if !self.show_timing && r < 1e-8 {
+            "<1e-8".into()
+        } else {
+            format!("{r:.1e}")
+        }
     }
 
     /// The bottom row: command line, question, message or hints.
