@@ -137,6 +137,11 @@ pub fn import(svg: &str, options: &ImportOptions) -> Result<Imported, SvgError> 
     if segs.is_empty() {
         return Err(at("the path's first subpath has zero length".into()));
     }
+    if segs.iter().any(|s| !s.arclen(accuracy).is_finite()) {
+        return Err(at(
+            "the path is too large: its length overflows (coordinates near 1e308?)".into(),
+        ));
+    }
     let min = if closed { 3 } else { 2 };
     if options.vertices < min {
         return Err(SvgError::Vertices(format!(
