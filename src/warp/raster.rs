@@ -255,7 +255,7 @@ struct Band<'a> {
 const EMPTY: u32 = u32::MAX;
 
 /// Pixel rows per band: the bands' samples stay in cache while they are
-/// drawn and resolved.
+/// drawn and resolved. A multiple of `sample_grid`'s pixels per cell.
 const BAND: usize = 16;
 
 /// A triangle's affine map from canvas pixels to image pixels,
@@ -292,11 +292,10 @@ struct Prepared {
 pub fn render(texture: &Texture, mesh: &Mesh, view: &View) -> Canvas {
     let (w, h) = (view.width as usize, view.height as usize);
     let mut pixels = vec![0; w * h * 4];
-    for_each_band(mesh, view, |band| {
+    for_each_band(mesh, view, &mut pixels, 4 * w * BAND, |band, pixels| {
         let rows = band.data.len() / band.w / 2;
         for ly in 0..rows {
-            let py = band.py0 + ly;
-            let row = &mut pixels[4 * w * py..4 * w * (py + 1)];
+            let row = &mut pixels[4 * w * ly..4 * w * (ly + 1)];
             let top = &band.data[2 * ly * band.w..(2 * ly + 1) * band.w];
             let bottom = &band.data[(2 * ly + 1) * band.w..(2 * ly + 2) * band.w];
             let quads = top.chunks_exact(2).zip(bottom.chunks_exact(2));
@@ -380,10 +379,10 @@ pub fn sample_grid(texture: &Texture, mesh: &Mesh, cols: usize, rows: usize, wor
         return Vec::new();
     };
     let mut sums = vec![[0.0f32; 4]; cols * rows];
-    for_each_band(mesh, &view, |band| {
+    for_each_band(mesh, &view, &mut sums, cols * BAND / K, |band, sums| {
         let band_rows = band.data.len() / band.w / 2;
         for ly in 0..band_rows {
-            let r = (band.py0 + ly) / K;
+            let r = ly / K;
             for px in 0..cols * K {
                 let top = 2 * ly * band.w + 2 * px;
                 let d = band.data;
@@ -405,9 +404,17 @@ pub fn sample_grid(texture: &Texture, mesh: &Mesh, cols: usize, rows: usize, wor
         .collect()
 }
 
+/// Canvases of at least this many pixels are drawn on several threads.
+const PARALLEL_PIXELS: usize = 1 << 16;
+/// At most this many threads.
+const MAX_THREADS: usize = 8;
+
 /// Scan-converts the mesh band by band (in drawing order within a band) and
-/// hands each band's samples to `f`, top band first.
-fn for_each_band(mesh: &Mesh, view: &View, mut f: impl FnMut(&Band)) {
+/// hands each band's samples to `f` with that band's share of `out`: the
+/// band `b` gets `out[b * per_band..(b + 1) * per_band]`. Large canvases
+/// are split among threads by whole bands; bands share nothing, so the
+/// result does not depend on the number of threads.
+fn for_each_band<T: Send>(mesh: &Mesh, view: &View, out: &mut [T], per_band: usize, f: impl Fn(&Band, &mut [T]) + Sync) {
     let w = 2 * view.width as usize;
     let h = 2 * view.height as usize;
     // Canvas coordinates of every grid vertex, once.
@@ -425,20 +432,41 @@ fn for_each_band(mesh: &Mesh, view: &View, mut f: impl FnMut(&Band)) {
             bucket.push(id as u32);
         }
     }
-    let mut data = vec![EMPTY; w * band_rows];
-    for (b, bucket) in buckets.iter().enumerate() {
-        let row0 = b * band_rows;
-        let rows = band_rows.min(h - row0);
-        let data = &mut data[..w * rows];
-        data.fill(EMPTY);
-        for &id in bucket {
-            let t = &tris[id as usize];
-            let from = t.rows.start.max(row0);
-            let to = t.rows.end.min(row0 + rows);
-            scan(t, from..to, row0, w, data, id);
+    let mut shares: Vec<&mut [T]> = out.chunks_mut(per_band).collect();
+    debug_assert_eq!(shares.len(), bands);
+    let (tris, buckets, f) = (&tris, &buckets, &f);
+    let draw = move |first: usize, shares: &mut [&mut [T]]| {
+        let mut data = vec![EMPTY; w * band_rows];
+        for (k, share) in shares.iter_mut().enumerate() {
+            let b = first + k;
+            let row0 = b * band_rows;
+            let rows = band_rows.min(h - row0);
+            let data = &mut data[..w * rows];
+            data.fill(EMPTY);
+            for &id in &buckets[b] {
+                let t = &tris[id as usize];
+                let from = t.rows.start.max(row0);
+                let to = t.rows.end.min(row0 + rows);
+                scan(t, from..to, row0, w, data, id);
+            }
+            f(&Band { w, py0: row0 / 2, data, tris }, share);
         }
-        f(&Band { w, py0: row0 / 2, data, tris: &tris });
+    };
+    let threads = if view.width as usize * view.height as usize >= PARALLEL_PIXELS {
+        std::thread::available_parallelism().map_or(1, |n| n.get()).clamp(1, MAX_THREADS).min(bands)
+    } else {
+        1
+    };
+    if threads <= 1 {
+        draw(0, &mut shares);
+        return;
     }
+    let per_thread = bands.div_ceil(threads);
+    std::thread::scope(|scope| {
+        for (t, group) in shares.chunks_mut(per_thread).enumerate() {
+            scope.spawn(move || draw(t * per_thread, group));
+        }
+    });
 }
 
 /// The level of detail for a map: image pixels per canvas pixel along the
