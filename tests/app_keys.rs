@@ -85,13 +85,13 @@ fn a_move_is_a_prescribed_position_and_counts_multiply() {
     drive(&mut a, keys("k"));
     let step = a.viewport().unwrap().cell_width();
     let c = &a.problem().constraints;
-    assert_eq!(c.get(39, Dof::X), Some(10.0));
+    assert_eq!(c.get(39, Dof::X), Some(195.0));
     assert_eq!(c.get(39, Dof::Y), Some(step));
     // The solver holds prescribed values exactly.
     assert_eq!(a.state().point(39).y, step);
     drive(&mut a, keys("10l"));
     let c = &a.problem().constraints;
-    assert!((c.get(39, Dof::X).unwrap() - (10.0 + 10.0 * step)).abs() < 1e-12);
+    assert!((c.get(39, Dof::X).unwrap() - (195.0 + 10.0 * step)).abs() < 1e-12);
     assert_eq!(c.get(39, Dof::Y), Some(step));
     // The tip left the canvas: the view was fitted again, and the step (a
     // cell's width) changed with it.
@@ -178,8 +178,8 @@ fn rotation_moment_model_and_theory() {
     let mut b = default_app();
     drive(&mut b, keys("3m"));
     let load = b.problem().loads.iter().find(|l| l.vertex == 39).unwrap();
-    // E I (2 pi / 16) / L per step, with E = I = 1, L = 10.
-    assert!((load.moment - 3.0 * std::f64::consts::PI / 80.0).abs() < 1e-12);
+    // E I (2 pi / 16) / L per step, with E = I = 1, L = 195.
+    assert!((load.moment - 3.0 * std::f64::consts::PI / (8.0 * 195.0)).abs() < 1e-12);
     assert!(b.state().theta(39) > 0.0, "a counter-clockwise moment turns the end up");
     drive(&mut b, keys("n"));
     assert!(b.problem().loads.is_empty());
@@ -350,4 +350,19 @@ fn solving_shows_first_only_when_it_may_take_long() {
     assert!(!a.expects_slow_solve(&key('2')), "a digit does not solve");
     drive(&mut a, keys("2"));
     assert!(a.expects_slow_solve(&key('r')), "a count of 12 rotations may take long");
+}
+
+#[test]
+fn a_scene_whose_first_solve_fails_still_opens() {
+    // A moment on a curve that nothing holds has no equilibrium.
+    let text = r#"{"version": 1, "curve": {"points": [[0, 0], [1, 0], [2, 0]]},
+                   "loads": [{"vertex": 2, "moment": 0.5}]}"#;
+    let mut a = App::new(Scene::parse(text).unwrap(), None).unwrap();
+    let m = a.message().unwrap();
+    assert!(m.error && m.text.contains("first solve failed"), "{m:?}");
+    assert!(a.report().is_none());
+    // Pinning vertex 0 makes it solvable: the editor carries on.
+    drive(&mut a, keys("gc"));
+    assert!(a.report().is_some(), "{:?}", a.message());
+    assert!(a.state().theta(2) > 0.0);
 }
