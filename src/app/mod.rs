@@ -122,10 +122,13 @@ pub struct App {
     pub(crate) canvas_area: Cell<Rect>,
 }
 
-/// The built-in scene: a straight open curve of 40 vertices, 10 units long,
-/// clamped at vertex 0 (x, y and rotation fixed).
+/// The built-in scene: a straight open curve of 40 vertices, segments 5
+/// units long (195 in all), clamped at vertex 0 (x, y and rotation fixed).
+/// The paper's material (E 1, G 1, A 3, I 1) in its pixel-like units: a
+/// slender rod (EA L^2 / EI near 1e5) that bends like a ruler and hardly
+/// stretches.
 pub fn default_scene() -> Scene {
-    let points: Vec<String> = (0..40).map(|i| format!("[{}, 0.0]", f64::from(i) * 10.0 / 39.0)).collect();
+    let points: Vec<String> = (0..40).map(|i| format!("[{}, 0.0]", f64::from(i) * 5.0)).collect();
     let text = format!(
         r#"{{"version": 1, "curve": {{"points": [{}], "closed": false}},
             "constraints": [{{"vertex": 0, "fix": ["x", "y", "theta"]}}]}}"#,
