@@ -284,6 +284,33 @@ fn bent_strip_keeps_its_width() {
     assert!(checked > 30_000, "only {checked} pixels compared");
 }
 
+/// Between vertices the ribbon follows the beam's cubic deflection, not the
+/// chords: a coarse straight curve (8 segments of 30 units) bent into an
+/// exact arc of radius 51 gives a mesh whose vertices stay within 0.05 units
+/// of the arc's offsets at every angle (the chords alone would be 2.1 units
+/// inside the arc at mid-segment).
+#[test]
+fn coarse_curve_bends_smoothly_between_vertices() {
+    let (w, h) = (240, 40);
+    let len = w as f64;
+    let width = 20.0;
+    let pts: Vec<Point> = (0..9).map(|i| Point::new(30.0 * i as f64, 0.0)).collect();
+    let curve = Curve::new(pts, false).unwrap();
+    let ribbon = Ribbon::new(&curve, width, w, h).unwrap();
+    let r = len / (1.5 * PI);
+    let mesh = ribbon.deformed_mesh(&arc_state(&curve, r)).unwrap();
+    let centre = Point::new(0.0, r);
+    // Every grid vertex: its distance from the arc's centre against the
+    // offset it carries (top row inside, at R - W/2).
+    for c in 0..mesh.columns {
+        for k in 0..mesh.per_column {
+            let v = width / 2.0 - width * mesh.uv[mesh.index(c, k)][1] / h as f64;
+            let radius = (mesh.point(c, k) - centre).norm();
+            assert!((radius - (r - v)).abs() < 0.05, "column {c}, row {k}: radius {radius}, not {}", r - v);
+        }
+    }
+}
+
 /// Where the ribbon overlaps itself (a strip longer than the circle it is
 /// wound on), the part drawn later (further along the curve) covers the
 /// earlier one.
