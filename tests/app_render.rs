@@ -96,3 +96,43 @@ fn a_resize_redraws_at_the_new_size() {
 fn rest_ghost_and_command_line() {
     insta::assert_snapshot!(screen(&mut default_app(), 80, 24, keys("3Kv:w")));
 }
+
+/// Counts what reaches the terminal: bytes, writes and flushes.
+#[derive(Clone, Default)]
+struct Meter(std::rc::Rc<std::cell::Cell<(usize, usize, usize)>>);
+
+impl std::io::Write for Meter {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        let (bytes, writes, flushes) = self.0.get();
+        self.0.set((bytes + b.len(), writes + 1, flushes));
+        Ok(b.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        let (bytes, writes, flushes) = self.0.get();
+        self.0.set((bytes, writes, flushes + 1));
+        Ok(())
+    }
+}
+
+#[test]
+fn a_small_move_writes_a_few_hundred_bytes_in_one_write() {
+    use ratatui::backend::CrosstermBackend;
+    use ratatui::layout::Rect;
+    use ratatui::{TerminalOptions, Viewport};
+    let meter = Meter::default();
+    // The editor's own arrangement: a BufWriter, flushed by ratatui per frame.
+    let backend = CrosstermBackend::new(std::io::BufWriter::with_capacity(8192, meter.clone()));
+    let options = TerminalOptions { viewport: Viewport::Fixed(Rect::new(0, 0, 80, 24)) };
+    let mut terminal = Terminal::with_options(backend, options).unwrap();
+    let mut a = default_app();
+    terminal.draw(|f| f.render_widget(&a, f.area())).unwrap();
+    let first = meter.0.get();
+    a.handle_event(&key('k'));
+    terminal.draw(|f| f.render_widget(&a, f.area())).unwrap();
+    let (bytes, writes, flushes) = meter.0.get();
+    let (bytes, writes, flushes) = (bytes - first.0, writes - first.1, flushes - first.2);
+    assert!(bytes < 1000, "a one-cell move wrote {bytes} bytes");
+    assert!(bytes > 20, "and it did write the change ({bytes} bytes)");
+    assert_eq!(writes, 1, "the frame reaches the terminal in one write");
+    assert!(flushes >= 1, "and is flushed");
+}
