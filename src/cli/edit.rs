@@ -74,7 +74,8 @@ pub fn run(args: &Args) -> CliResult {
         None => &mut plain,
     };
     let guard = TerminalGuard::enter()?;
-    let mut terminal = Terminal::new(CrosstermBackend::new(BufWriter::new(io::stdout())))?;
+    // Large enough for a whole 300x100 frame: even a full redraw is one write.
+    let mut terminal = Terminal::new(CrosstermBackend::new(BufWriter::with_capacity(1 << 18, io::stdout())))?;
     let result = app::run(&mut terminal, &mut app, events, &mut |_, _| {});
     drop(terminal);
     drop(guard);
