@@ -366,3 +366,22 @@ fn a_scene_whose_first_solve_fails_still_opens() {
     assert!(a.report().is_some(), "{:?}", a.message());
     assert!(a.state().theta(2) > 0.0);
 }
+
+#[test]
+fn worker_thread_solves_match_and_a_cancel_changes_nothing() {
+    let mut sync = default_app();
+    let mut worker = default_app();
+    worker.set_interrupt(|| false);
+    drive(&mut sync, keys("5k3r"));
+    drive(&mut worker, keys("5k3r"));
+    assert_eq!(sync.state(), worker.state(), "the same solve, on another thread");
+
+    let mut cancelled = default_app();
+    cancelled.set_interrupt(|| true);
+    let before = cancelled.state().clone();
+    drive(&mut cancelled, keys("5k"));
+    assert_eq!(cancelled.state(), &before);
+    assert!(cancelled.problem().constraints.get(39, Dof::X).is_none(), "the pin of the move is not kept");
+    assert!(cancelled.message().unwrap().text.contains("cancelled"));
+    assert_eq!(cancelled.history_len(), (0, 0));
+}

@@ -199,38 +199,58 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
     }
 }
 
+/// How a solve on the worker thread ended.
+enum Worker {
+    Done(Solver, Result<Equilibrium, SolveError>),
+    Cancelled,
+    /// The solver panicked (a bug): its message.
+    Crashed(String),
+}
+
 /// Solves on a worker thread, asking `check` every 15 ms whether to give up.
-/// Returns the solver and the result, or `None` when cancelled.
+/// A panic of the solver is caught and reported, never left to take the
+/// editor down (the terminal's panic hook only acts on the main thread).
 fn solve_on_worker(
     mut solver: Solver,
     from: &State,
     from_loads: &[Load],
     edit: &Edit,
     check: &mut dyn FnMut() -> bool,
-) -> Option<(Solver, Result<Equilibrium, SolveError>)> {
+) -> Worker {
     // A cancel that is already pending cancels this solve however fast it
     // would be, so that a recorded cancel replays the same on any machine.
     if check() {
-        return None;
+        return Worker::Cancelled;
     }
     let (tx, rx) = mpsc::channel();
     let (from, from_loads) = (from.clone(), from_loads.to_vec());
     let (constraints, loads) = (edit.constraints.clone(), edit.loads.clone());
     std::thread::spawn(move || {
-        let r = solver.solve(Step { from: &from, from_loads: &from_loads, constraints: &constraints, loads: &loads });
-        let _ = tx.send((solver, r));
+        let step = Step { from: &from, from_loads: &from_loads, constraints: &constraints, loads: &loads };
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| solver.solve(step)));
+        let _ = tx.send(match outcome {
+            Ok(r) => Worker::Done(solver, r),
+            Err(payload) => Worker::Crashed(panic_text(payload.as_ref())),
+        });
     });
     loop {
         match rx.recv_timeout(Duration::from_millis(15)) {
-            Ok(done) => return Some(done),
+            Ok(done) => return done,
             Err(mpsc::RecvTimeoutError::Timeout) => {
                 if check() {
-                    return None;
+                    return Worker::Cancelled;
                 }
             }
-            // The worker panicked: report it as a failed solve.
-            Err(mpsc::RecvTimeoutError::Disconnected) => return None,
+            Err(mpsc::RecvTimeoutError::Disconnected) => return Worker::Crashed("the solver thread died".into()),
         }
+    }
+}
+
+fn panic_text(payload: &(dyn std::any::Any + Send)) -> String {
+    match (payload.downcast_ref::<&str>(), payload.downcast_ref::<String>()) {
+        (Some(s), _) => s.to_string(),
+        (_, Some(s)) => s.clone(),
+        _ => "a panic".into(),
     }
 }
 
@@ -275,12 +295,16 @@ impl App {
             Some(check) => {
                 let solver = fresh.take().unwrap_or_else(|| self.solver.clone());
                 match solve_on_worker(solver, &self.state, &self.problem.loads, &edit, &mut check.0) {
-                    Some((solver, result)) => {
+                    Worker::Done(solver, result) => {
                         fresh = Some(solver);
                         result
                     }
-                    None => {
+                    Worker::Cancelled => {
                         self.info(format!("{label}: solve cancelled (the curve is unchanged)"));
+                        return false;
+                    }
+                    Worker::Crashed(why) => {
+                        self.fail(format!("{label}: the solver crashed ({why}); the curve is unchanged"));
                         return false;
                     }
                 }

@@ -106,8 +106,13 @@ impl TerminalGuard {
         let guard = TerminalGuard;
         let previous = std::panic::take_hook();
         std::panic::set_hook(Box::new(move |info| {
-            restore();
-            previous(info);
+            // A solve's worker thread catches its own panics and the editor
+            // reports them in the status line: only the main thread's panic
+            // ends the editor, so only it restores the terminal and prints.
+            if std::thread::current().name() == Some("main") {
+                restore();
+                previous(info);
+            }
         }));
         execute!(io::stdout(), EnterAlternateScreen, EnableMouseCapture)?;
         Ok(guard)
