@@ -89,6 +89,28 @@ fn pushing_toward_the_clamp_buckles_sideways() {
     }
 }
 
+/// The same push, larger and in one move (a third of a 120-vertex rod): the
+/// linear predictor lands exactly on the straight compressed state, a saddle
+/// that a stable predictor says nothing about; the solver still finds the
+/// buckled minimum.
+#[test]
+fn a_third_of_the_length_in_one_push_buckles() {
+    let n = 120;
+    let curve = straight(n, 0.25);
+    let len = curve.length();
+    let mat = Material { a: 100.0, ..Material::default() };
+    let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    cons.set(n - 1, Dof::X, len * 2.0 / 3.0);
+    cons.set(n - 1, Dof::Y, 0.0);
+    let eq = solver.solve(step(&State::rest(&curve), &cons)).expect("one push converges");
+    let sway = (0..n).map(|i| eq.state.point(i).y.abs()).fold(0.0, f64::max);
+    assert!(sway > 0.2 * len, "max |y| = {sway}");
+    assert!((solver.rod_length(&eq.state) - len).abs() < 0.01 * len);
+    assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0));
+}
+
 /// A prescribed rotation of 4 pi at the free end of a clamped curve whose end
 /// is also dragged in a circle ties loops (the paper's figure 3): every step
 /// converges and the rotation passes 2 pi without a jump.

@@ -443,7 +443,7 @@ impl Solver {
             self.load_stage(&mut q, &fixed, &f0, &f1, &mut report)?;
         } else if report.substeps == 0 {
             // Nothing moved: still make sure the start is an equilibrium.
-            self.newton(&mut q, &fixed, &f1, &mut report, false)?;
+            self.newton(&mut q, &fixed, &f1, &mut report)?;
         }
 
         // Final residual over every dof the user left free.
@@ -656,30 +656,27 @@ impl Solver {
         let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
         self.k.apply_dirichlet(fixed, scale);
         self.k_fresh = false;
-        let mut stable = false;
         if self.factor.factor_modified(&self.k).is_ok() {
-            stable = self.factor.is_positive_definite();
+            let stable = self.factor.is_positive_definite();
             report.iterations += 1;
             self.factor.solve_in_place(&mut rhs);
             let max_rot = (0..self.n).filter(|v| !fixed[3 * v + 2]).map(|v| rhs[3 * v + 2].abs()).fold(0.0, f64::max);
-            // A predictor that turns vertices by more than a radian, or that
-            // the factorisation could not resolve, is dropped: Newton starts
-            // from the prescribed values alone.
-            let usable = rhs.iter().all(|v| v.is_finite()) && (self.model == ModelKind::Linear || max_rot <= 1.0);
+            // A predictor from an indefinite tangent, one that turns vertices
+            // by more than a radian, or one the factorisation could not
+            // resolve, is dropped: Newton starts from the prescribed values.
+            let usable = stable && rhs.iter().all(|v| v.is_finite()) && (self.model == ModelKind::Linear || max_rot <= 1.0);
             if usable {
                 for i in 0..n3 {
                     if !fixed[i] {
                         trial[i] = q[i] + rhs[i];
                     }
                 }
-            } else {
-                stable = false;
             }
         }
         if trial.iter().any(|v| !v.is_finite()) {
             return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
         }
-        self.newton(trial, fixed, f, report, stable)?;
+        self.newton(trial, fixed, f, report)?;
         if self.model != ModelKind::Linear && self.max_relative_rotation_change(q, trial) > 1.5 {
             return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
         }
@@ -716,17 +713,8 @@ impl Solver {
     /// Newton-Raphson on the free dofs of `q`, with line search on the total
     /// potential energy, modified pivots (or diagonal shifts) where the
     /// tangent is not positive definite and escape along negative curvature
-    /// from saddles. `stable_start` says that the tangent was just found
-    /// positive definite at a nearby equilibrium (the predictor's), so an
-    /// immediately converged `q` needs no factorisation of its own.
-    fn newton(
-        &mut self,
-        q: &mut [f64],
-        fixed: &[bool],
-        f: &[f64],
-        report: &mut Report,
-        stable_start: bool,
-    ) -> Result<(), SolveError> {
+    /// from saddles.
+    fn newton(&mut self, q: &mut [f64], fixed: &[bool], f: &[f64], report: &mut Report) -> Result<(), SolveError> {
         let n3 = q.len();
         let mut r = vec![0.0; n3];
         let mut step = vec![0.0; n3];
@@ -734,7 +722,11 @@ impl Solver {
         let mut work = vec![0.0; n3];
         // Whether the inertia at the latest factorisation is known, and a
         // direction of negative curvature if it was indefinite.
-        let mut inertia_known = stable_start;
+        // The inertia of a nearby equilibrium says nothing about this one (a
+        // straight rod pushed toward its clamp is a saddle reached by a
+        // perfectly stable linear predictor), so every converged point is
+        // factored once.
+        let mut inertia_known = false;
         let mut negative_dir: Option<Vec<f64>> = None;
         let mut escapes_here = 0;
         // Strain energy when the assembly (forces, tangent) is already at `q`.
@@ -775,6 +767,17 @@ impl Solver {
                     }
                 }
                 return Ok(());
+            }
+            // Indefinite away from equilibrium: first try to go down along
+            // the negative curvature, which a modified Newton step ignores.
+            if let Some(d) = &negative_dir {
+                if escapes_here < self.options.max_escapes && self.escape(q, d, fixed, f, res.potential) {
+                    escapes_here += 1;
+                    report.escapes += 1;
+                    negative_dir = None;
+                    inertia_known = false;
+                    continue;
+                }
             }
             let exact = ok && negative_dir.is_none();
             if !ok {
@@ -942,7 +945,7 @@ impl Solver {
             let mut trial = q.clone();
             report.substeps += 1;
             let fl = loads(next);
-            match self.newton(&mut trial, fixed, &fl, report, false) {
+            match self.newton(&mut trial, fixed, &fl, report) {
                 Ok(()) if self.model == ModelKind::Linear || self.max_relative_rotation_change(q, &trial) <= 1.5 => {
                     *q = trial;
                     lambda = next;
@@ -1058,7 +1061,7 @@ impl Solver {
                 // Crossed the target: finish with load control at 1 from the
                 // nearer side.
                 let mut fin = if (1.0 - lambda).abs() < (new_lambda - 1.0).abs() { q.clone() } else { trial.clone() };
-                if self.newton(&mut fin, fixed, f1, report, false).is_ok() {
+                if self.newton(&mut fin, fixed, f1, report).is_ok() {
                     *q = fin;
                     return Ok(());
                 }
