@@ -385,3 +385,23 @@ fn worker_thread_solves_match_and_a_cancel_changes_nothing() {
     assert!(cancelled.message().unwrap().text.contains("cancelled"));
     assert_eq!(cancelled.history_len(), (0, 0));
 }
+
+#[test]
+fn twenty_four_r_winds_the_free_end_into_a_circle() {
+    // The README's example: 24 steps of 15 degrees from rest, in one solve,
+    // bend the cantilever into a full circle (the end meets the clamp);
+    // 24 more wind it twice round.
+    let mut a = default_app();
+    drive(&mut a, keys("24r"));
+    assert!(a.report().is_some() && a.message().is_none(), "{:?}", a.message());
+    let t = a.state().theta(39);
+    assert!((t - 2.0 * std::f64::consts::PI).abs() < 1e-12, "theta {t}");
+    assert!(a.state().point(39).coords.norm() < 0.01 * 195.0, "{:?}", a.state().point(39));
+    drive(&mut a, keys("24r"));
+    assert!(a.message().is_none(), "{:?}", a.message());
+    assert!((a.state().theta(39) - 4.0 * std::f64::consts::PI).abs() < 1e-12);
+    let mut b = default_app();
+    drive(&mut b, keys("48r"));
+    assert!(b.message().is_none(), "48r at once: {:?}", b.message());
+    assert!((b.state().theta(39) - 4.0 * std::f64::consts::PI).abs() < 1e-12);
+}
