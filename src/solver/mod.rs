@@ -613,10 +613,18 @@ impl Solver {
             }
             report.substeps += 1;
             match self.substep(q, &mut trial, fixed, f, report) {
-                Ok(()) => {
+                // A jump that persists on a tiny sub-step is a snap (a limit
+                // point of the prescribed path, as when a twisted rod throws a
+                // loop): a real rod snaps too, so the stable equilibrium on
+                // the far side is taken.
+                Ok(continuous) if continuous || dt <= dt_cap / 64.0 => {
                     *q = trial;
                     t = t_next;
                     dt = (2.0 * dt).min(dt_cap);
+                }
+                Ok(_) => {
+                    last_error = Some(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
+                    dt *= 0.5;
                 }
                 Err(e @ SolveError::Invalid(_)) => return Err(e),
                 Err(e) => {
@@ -635,7 +643,9 @@ impl Solver {
     }
 
     /// One sub-step from the equilibrium `q` to prescribed values already
-    /// written into `trial`: tangent predictor, then Newton.
+    /// written into `trial`: tangent predictor, then Newton. `Ok(false)`:
+    /// converged, but some relative rotation jumped (a snap, or a sub-step too
+    /// large to follow the curve continuously).
     fn substep(
         &mut self,
         q: &[f64],
@@ -643,7 +653,7 @@ impl Solver {
         fixed: &[bool],
         f: &[f64],
         report: &mut Report,
-    ) -> Result<(), SolveError> {
+    ) -> Result<bool, SolveError> {
         let n3 = q.len();
         // Predictor: K_ff dq_f = -(r_f + K_fc dq_c) at the previous equilibrium.
         let energy = self.assemble_cached(q);
@@ -677,10 +687,7 @@ impl Solver {
             return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
         }
         self.newton(trial, fixed, f, report)?;
-        if self.model != ModelKind::Linear && self.max_relative_rotation_change(q, trial) > 1.5 {
-            return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
-        }
-        Ok(())
+        Ok(self.model == ModelKind::Linear || self.max_relative_rotation_change(q, trial) <= 1.5)
     }
 
     /// Largest change of an element's relative rotation between two states:
