@@ -111,6 +111,27 @@ fn a_third_of_the_length_in_one_push_buckles() {
     assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0));
 }
 
+/// Both ends clamped at full length, one end twisted by a full turn: past a
+/// limit point the rod throws a loop (a snap); the solve takes the stable
+/// equilibrium beyond it instead of stalling.
+#[test]
+fn a_full_twist_between_two_clamps_throws_a_loop() {
+    let n = 40;
+    let curve = straight(n, 5.0);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    clamp(&mut cons, &curve, n - 1);
+    cons.set(n - 1, Dof::Theta, TAU);
+    let eq = solver.solve(step(&State::rest(&curve), &cons)).expect("the twist converges");
+    assert_eq!(eq.state.theta(n - 1), TAU);
+    assert!(max_residual_free(&mut solver, &eq.state, &cons) < 1e-8);
+    assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0));
+    // the loop: the tangent turns by a full turn somewhere along the rod
+    let turn = eq.state.thetas().iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+    assert!(turn >= TAU - 1e-9);
+}
+
 /// A prescribed rotation of 4 pi at the free end of a clamped curve whose end
 /// is also dragged in a circle ties loops (the paper's figure 3): every step
 /// converges and the rotation passes 2 pi without a jump.
