@@ -8,7 +8,7 @@
 //! output gets the final screen as text instead. `--svg` also writes the
 //! final curve as SVG. The same inputs give byte-identical outputs.
 
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 use super::{CliResult, fail};
@@ -71,6 +71,12 @@ fn read_script(path: &Path) -> Result<String, Box<dyn std::error::Error>> {
     String::from_utf8(bytes).map_err(|e| fail(format!("{name}: not UTF-8 text: {e}")))
 }
 
+/// Writes to standard output; a closed pipe is an error, not a panic.
+fn stdout(text: &str) -> CliResult {
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes()).and_then(|()| out.flush()).map_err(|e| fail(format!("standard output: {e}")))
+}
+
 pub fn run(args: &Args) -> CliResult {
     let scene = if args.scene == Path::new(BUILTIN) {
         app::default_scene()
@@ -102,11 +108,11 @@ pub fn run(args: &Args) -> CliResult {
     }
     match &args.out {
         Some(path) => write_atomic(path, json.as_bytes())?,
-        None if !args.screen => print!("{json}"),
+        None if !args.screen => stdout(&json)?,
         None => {}
     }
     if args.screen {
-        print!("{}", out.final_screen);
+        stdout(&out.final_screen)?;
     }
     Ok(())
 }
