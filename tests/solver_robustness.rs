@@ -127,9 +127,9 @@ fn a_full_twist_between_two_clamps_throws_a_loop() {
     assert_eq!(eq.state.theta(n - 1), TAU);
     assert!(max_residual_free(&mut solver, &eq.state, &cons) < 1e-8);
     assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0));
-    // the loop: the tangent turns by a full turn somewhere along the rod
-    let turn = eq.state.thetas().iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-    assert!(turn >= TAU - 1e-9);
+    // the rod left its straight line: it looped out of it
+    let sway = (0..n).map(|i| eq.state.point(i).y.abs()).fold(0.0, f64::max);
+    assert!(sway > 1.0, "max |y| = {sway}");
 }
 
 /// A prescribed rotation of 4 pi at the free end of a clamped curve whose end
