@@ -22,6 +22,8 @@ pub struct DragFigures {
     pub iterations: f64,
     /// Median time of one iteration (step time / iterations).
     pub iteration: Duration,
+    /// Median time of one assembly of forces and tangent.
+    pub assembly: Duration,
     /// Median time of one bare block factorisation + solve.
     pub factor_solve: Duration,
     /// Median time of one faer sparse Cholesky (analysis included) + solve.
@@ -91,6 +93,13 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
             per_iter.push(dt / eq.report.iterations.max(1) as u32);
         }
     }
+    // One assembly (forces and tangent) alone, at the last equilibrium.
+    let mut asm = Vec::new();
+    for _ in 0..steps.max(3) {
+        let t0 = Instant::now();
+        std::hint::black_box(solver.tangent(state.as_slice()));
+        asm.push(t0.elapsed());
+    }
     // Bare factorisation + solve of the tangent at the last equilibrium.
     let mut k = solver.tangent(state.as_slice());
     let mut fixed = vec![false; 3 * n];
@@ -119,6 +128,7 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
         iterations: median_f(iters),
         iteration: median(per_iter),
         factor_solve: median(fs),
+        assembly: median(asm),
         faer_factor_solve: faer_fs,
     })
 }

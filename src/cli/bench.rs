@@ -33,15 +33,22 @@ pub fn run(args: &Args) -> CliResult {
     println!("(medians over {} steps; iteration = step time / Newton iterations)", args.steps);
     println!();
     println!(
-        "{:>8} {:>6} {:>10} {:>6} {:>10} {:>13} {:>9} {:>13}",
-        "vertices", "curve", "step ms", "iters", "iter ms", "factor+solve", "iter/f+s", "faer f+s ms"
+        "{:>8} {:>6} {:>10} {:>6} {:>10} {:>13} {:>9} {:>13} {:>12}",
+        "vertices", "curve", "step ms", "iters", "iter ms", "factor+solve", "iter/f+s", "faer f+s ms", "assembly ms"
     );
     for n in [1_000, 10_000, 100_000].into_iter().filter(|&n| n <= args.max_vertices) {
         for closed in [false, true] {
-            let f = drag(n, closed, args.steps).map_err(|e| super::fail(format!("{n} vertices: {e}")))?;
+            let f = match drag(n, closed, args.steps) {
+                Ok(f) => f,
+                Err(e) => {
+                    // A failed case is a figure too: say so and go on.
+                    println!("{:>8} {:>6}  failed: {e}", n, if closed { "closed" } else { "open" });
+                    continue;
+                }
+            };
             let ratio = f.iteration.as_secs_f64() / f.factor_solve.as_secs_f64().max(1e-12);
             println!(
-                "{:>8} {:>6} {:>10} {:>6.1} {:>10} {:>13} {:>9.2} {:>13}",
+                "{:>8} {:>6} {:>10} {:>6.1} {:>10} {:>13} {:>9.2} {:>13} {:>12}",
                 n,
                 if closed { "closed" } else { "open" },
                 ms(f.step),
@@ -50,6 +57,7 @@ pub fn run(args: &Args) -> CliResult {
                 ms(f.factor_solve),
                 ratio,
                 f.faer_factor_solve.map(ms).unwrap_or_else(|| "-".into()),
+                ms(f.assembly),
             );
         }
     }

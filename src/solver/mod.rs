@@ -169,6 +169,9 @@ struct Residual {
     potential: f64,
     max_abs: f64,
     converged: bool,
+    /// Within a looser tolerance (1e-7, and a wider round-off floor): good
+    /// enough to stop when no step can make progress any more.
+    near: bool,
 }
 
 impl Solver {
@@ -369,6 +372,7 @@ impl Solver {
         let tol = self.options.tolerance;
         let mut max_abs: f64 = 0.0;
         let mut converged = true;
+        let mut near = true;
         for i in 0..r.len() {
             if fixed[i] {
                 r[i] = 0.0;
@@ -377,16 +381,24 @@ impl Solver {
             r[i] = self.grad[i] - f[i];
             let a = r[i].abs();
             max_abs = max_abs.max(a);
-            let bound = tol * (self.gabs[i] + f[i].abs()) + atol;
+            let scale = self.gabs[i] + f[i].abs();
+            let bound = tol * scale + atol;
+            if a <= bound {
+                continue;
+            }
             // Past the tolerance, allow the floor of the forces that a
             // round-off change of the stored unknowns causes,
             // sum_j |K_ij| |q_j| eps: no residual can be pushed below it.
-            if !(a <= bound || (self.k_fresh && a <= bound + 8.0 * f64::EPSILON * self.k.abs_row_dot(i, q))) {
+            let floor = if self.k_fresh { f64::EPSILON * self.k.abs_row_dot(i, q) } else { 0.0 };
+            if a > bound + 8.0 * floor {
                 converged = false;
+                if a > 1e-7 * scale + 1e-10 * self.force_scale + 64.0 * floor {
+                    near = false;
+                }
             }
         }
         let potential = energy - q.iter().zip(f).map(|(a, b)| a * b).sum::<f64>();
-        Residual { potential, max_abs, converged }
+        Residual { potential, max_abs, converged, near }
     }
 
     /// Solves `problem` from its rest state with zero initial loads.
@@ -738,9 +750,8 @@ impl Solver {
         let mut escapes_here = 0;
         // Strain energy when the assembly (forces, tangent) is already at `q`.
         let mut assembled: Option<f64> = None;
-        let near_tolerance = |s: &Self, r: &[f64], f: &[f64]| {
-            (0..n3).all(|i| fixed[i] || r[i].abs() <= 1e-7 * (s.gabs[i] + f[i].abs()) + 1e-10 * s.force_scale)
-        };
+        let mut best = f64::INFINITY;
+        let mut stalled = 0;
         for _ in 0..self.options.max_iterations {
             let energy = match assembled.take() {
                 Some(e) => e,
@@ -749,6 +760,17 @@ impl Solver {
             let res = self.residual(energy, q, f, fixed, &mut r);
             if !res.potential.is_finite() {
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
+            }
+            // Stagnation at the round-off floor: no halving of the residual in
+            // three iterations while it is within the loose tolerance.
+            if res.max_abs < 0.5 * best {
+                best = res.max_abs;
+                stalled = 0;
+            } else {
+                stalled += 1;
+            }
+            if stalled >= 3 && res.near && inertia_known && negative_dir.is_none() {
+                return Ok(());
             }
             if res.converged && inertia_known && negative_dir.is_none() {
                 return Ok(());
@@ -838,7 +860,7 @@ impl Solver {
             }
             // A step below the resolution of the stored unknowns changes nothing.
             if (0..n3).all(|i| step[i].abs() <= 4.0 * f64::EPSILON * q[i].abs().max(1e-300)) {
-                if near_tolerance(self, &r, f) {
+                if res.near {
                     return Ok(());
                 }
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
@@ -879,7 +901,7 @@ impl Solver {
                 // Round-off floor: accept if already nearly converged.
                 let energy = self.assemble(q, true);
                 let res = self.residual(energy, q, f, fixed, &mut r);
-                if near_tolerance(self, &r, f) {
+                if res.near {
                     return Ok(());
                 }
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
