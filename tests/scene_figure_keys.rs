@@ -4,10 +4,12 @@
 //! same scripts' screens and final states; this file checks the physics of
 //! the results (lengths are the rod's, bows of bent segments included).
 
+mod support;
+use support::{correlation, turning};
 use std::f64::consts::{PI, TAU};
 use std::path::Path;
 
-use flexcurve::model::{ModelKind, Point};
+use flexcurve::model::ModelKind;
 use flexcurve::playback;
 use flexcurve::scene::{Loaded, Scene};
 use flexcurve::solver::Solver;
@@ -43,30 +45,6 @@ fn rod_growth(l: &Loaded) -> f64 {
     solver.rod_length(&l.state) / p.curve.length() - 1.0
 }
 
-fn turning(pts: &[Point], closed: bool) -> Vec<f64> {
-    let n = pts.len();
-    let idx: Vec<usize> = if closed {
-        (0..n).collect()
-    } else {
-        (1..n - 1).collect()
-    };
-    idx.into_iter()
-        .map(|i| {
-            let a = pts[i] - pts[(i + n - 1) % n];
-            let b = pts[(i + 1) % n] - pts[i];
-            (a.x * b.y - a.y * b.x).atan2(a.dot(&b))
-        })
-        .collect()
-}
-
-fn correlation(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let cov: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
-    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
-    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
-    cov / (va * vb).sqrt()
-}
 
 fn max_abs(v: impl IntoIterator<Item = f64>) -> f64 {
     v.into_iter().fold(0.0, |m, x| m.max(x.abs()))

@@ -4,6 +4,8 @@
 //! asserts the physical point of the figure. Lengths are the rod's length,
 //! bows of bent segments included (`Solver::rod_length`).
 
+mod support;
+use support::{correlation, turning};
 use std::f64::consts::{PI, TAU};
 use std::path::Path;
 
@@ -51,31 +53,6 @@ fn with_position(base: &Constraints, v: usize, p: Point) -> Constraints {
     c
 }
 
-/// Signed turning angle of the polyline at each interior vertex.
-fn turning(pts: &[Point], closed: bool) -> Vec<f64> {
-    let n = pts.len();
-    let idx: Vec<usize> = if closed {
-        (0..n).collect()
-    } else {
-        (1..n - 1).collect()
-    };
-    idx.into_iter()
-        .map(|i| {
-            let a = pts[i] - pts[(i + n - 1) % n];
-            let b = pts[(i + 1) % n] - pts[i];
-            (a.x * b.y - a.y * b.x).atan2(a.dot(&b))
-        })
-        .collect()
-}
-
-fn correlation(a: &[f64], b: &[f64]) -> f64 {
-    let n = a.len() as f64;
-    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
-    let cov: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
-    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
-    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
-    cov / (va * vb).sqrt()
-}
 
 /// Figure 1: a straight thread, clamped at one end, its free end brought
 /// up and back: it bends in one smooth arc like a real thread, keeps its

@@ -36,3 +36,31 @@ pub fn clamp(constraints: &mut Constraints, curve: &Curve, v: usize) {
     constraints.set(v, Dof::Y, p.y);
     constraints.set(v, Dof::Theta, 0.0);
 }
+
+/// Signed turning angle of the polyline at each interior vertex (every
+/// vertex when closed).
+pub fn turning(pts: &[Point], closed: bool) -> Vec<f64> {
+    let n = pts.len();
+    let idx: Vec<usize> = if closed {
+        (0..n).collect()
+    } else {
+        (1..n - 1).collect()
+    };
+    idx.into_iter()
+        .map(|i| {
+            let a = pts[i] - pts[(i + n - 1) % n];
+            let b = pts[(i + 1) % n] - pts[i];
+            (a.x * b.y - a.y * b.x).atan2(a.dot(&b))
+        })
+        .collect()
+}
+
+/// Pearson correlation of two equally long series.
+pub fn correlation(a: &[f64], b: &[f64]) -> f64 {
+    let n = a.len() as f64;
+    let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+    let cov: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+    let va: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+    let vb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
+    cov / (va * vb).sqrt()
+}
