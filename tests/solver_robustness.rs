@@ -342,3 +342,23 @@ fn shallow_arch_snaps_through_past_its_limit_point() {
     let g = solver.internal_forces(eq.state.as_slice());
     assert!((g[3 * (n / 2) + 1] + 0.2).abs() < 1e-8, "equilibrium with the load");
 }
+
+/// A raised cancel flag stops a solve at its next iteration with
+/// `Cancelled`; with the flag lowered the same solve succeeds.
+#[test]
+fn a_raised_cancel_flag_stops_the_solve() {
+    use std::sync::Arc;
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let curve = straight(50, 1.0);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let flag = Arc::new(AtomicBool::new(true));
+    solver.set_cancel(Some(flag.clone()));
+    let mut c = Constraints::new();
+    clamp(&mut c, &curve, 0);
+    c.set(49, Dof::Y, 20.0);
+    let rest = State::rest(&curve);
+    assert_eq!(solver.solve(step(&rest, &c)), Err(SolveError::Cancelled));
+    flag.store(false, Ordering::Relaxed);
+    let eq = solver.solve(step(&rest, &c)).expect("converges once the flag is down");
+    assert_eq!(eq.state.point(49).y, 20.0);
+}

@@ -225,9 +225,14 @@ fn solve_on_worker(
     let (tx, rx) = mpsc::channel();
     let (from, from_loads) = (from.clone(), from_loads.to_vec());
     let (constraints, loads) = (edit.constraints.clone(), edit.loads.clone());
+    // Raised on cancel, so that the abandoned solve stops at its next
+    // iteration instead of keeping a core busy.
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    solver.set_cancel(Some(stop.clone()));
     std::thread::spawn(move || {
         let step = Step { from: &from, from_loads: &from_loads, constraints: &constraints, loads: &loads };
         let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| solver.solve(step)));
+        solver.set_cancel(None);
         let _ = tx.send(match outcome {
             Ok(r) => Worker::Done(solver, r),
             Err(payload) => Worker::Crashed(panic_text(payload.as_ref())),
@@ -238,6 +243,7 @@ fn solve_on_worker(
             Ok(done) => return done,
             Err(mpsc::RecvTimeoutError::Timeout) => {
                 if check() {
+                    stop.store(true, std::sync::atomic::Ordering::Relaxed);
                     return Worker::Cancelled;
                 }
             }

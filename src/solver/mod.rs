@@ -103,6 +103,8 @@ pub enum SolveError {
     Singular { vertex: usize },
     /// Loads do work along a rigid motion left free by the constraints.
     Unbalanced { motion: &'static str },
+    /// The cancel flag given to [`Solver::set_cancel`] was raised.
+    Cancelled,
 }
 
 impl fmt::Display for SolveError {
@@ -113,6 +115,7 @@ impl fmt::Display for SolveError {
                 write!(f, "not converged after {iterations} iterations (residual {residual:.3e})")
             }
             SolveError::Singular { vertex } => write!(f, "singular tangent at vertex {vertex}"),
+            SolveError::Cancelled => write!(f, "solve cancelled"),
             SolveError::Unbalanced { motion } => write!(
                 f,
                 "the loads push the curve along a free rigid {motion}: pin it so that it cannot move that way"
@@ -152,6 +155,8 @@ pub struct Solver {
     mean_segment: f64,
     force_scale: f64,
     pub options: SolverOptions,
+    /// Raised from another thread to stop a solve between iterations.
+    cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     k: BlockTridiag,
     factor: Factor,
     grad: Vec<f64>,
@@ -194,6 +199,7 @@ impl Solver {
             pairs,
             rest_q: State::rest(curve).as_slice().to_vec(),
             options: SolverOptions::default(),
+            cancel: None,
             k: BlockTridiag::zeros(n, curve.is_closed()),
             factor: Factor::default(),
             grad: vec![0.0; 3 * n],
@@ -207,6 +213,17 @@ impl Solver {
     /// A solver for a problem's curve, material and model.
     pub fn for_problem(problem: &Problem) -> Result<Self, ModelError> {
         Self::new(&problem.curve, &problem.material, problem.model)
+    }
+
+    /// A flag that another thread may raise to stop a solve: it is read
+    /// before every Newton iteration, and a raised flag ends the solve with
+    /// [`SolveError::Cancelled`] (nothing changed, as for every failure).
+    pub fn set_cancel(&mut self, flag: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>) {
+        self.cancel = flag;
+    }
+
+    fn cancelled(&self) -> bool {
+        self.cancel.as_ref().is_some_and(|f| f.load(std::sync::atomic::Ordering::Relaxed))
     }
 
     pub fn model(&self) -> ModelKind {
@@ -638,7 +655,7 @@ impl Solver {
                     last_error = Some(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
                     dt *= 0.5;
                 }
-                Err(e @ SolveError::Invalid(_)) => return Err(e),
+                Err(e @ (SolveError::Invalid(_) | SolveError::Cancelled)) => return Err(e),
                 Err(e) => {
                     last_error = Some(e);
                     dt *= 0.5;
@@ -753,6 +770,9 @@ impl Solver {
         let mut best = f64::INFINITY;
         let mut stalled = 0;
         for _ in 0..self.options.max_iterations {
+            if self.cancelled() {
+                return Err(SolveError::Cancelled);
+            }
             let energy = match assembled.take() {
                 Some(e) => e,
                 None => self.assemble(q, true),
@@ -974,7 +994,11 @@ impl Solver {
             let mut trial = q.clone();
             report.substeps += 1;
             let fl = loads(next);
-            match self.newton(&mut trial, fixed, &fl, report) {
+            let outcome = self.newton(&mut trial, fixed, &fl, report);
+            if outcome == Err(SolveError::Cancelled) {
+                return Err(SolveError::Cancelled);
+            }
+            match outcome {
                 Ok(()) if self.model == ModelKind::Linear || self.max_relative_rotation_change(q, &trial) <= 1.5 => {
                     *q = trial;
                     lambda = next;
@@ -1005,6 +1029,9 @@ impl Solver {
         let mut prev_dir: Option<Vec<f64>> = None;
         let mut r = vec![0.0; n3];
         for _ in 0..2000 {
+            if self.cancelled() {
+                return Err(SolveError::Cancelled);
+            }
             report.substeps += 1;
             if radius < 1e-9 * self.rest_length {
                 break;
