@@ -276,6 +276,20 @@ impl Constraints {
         self.items.is_empty()
     }
 
+    /// Checks that every prescription names one of `count` vertices and
+    /// holds a finite value.
+    pub fn validate(&self, count: usize) -> Result<(), ModelError> {
+        for c in &self.items {
+            if c.vertex >= count {
+                return Err(ModelError::VertexOutOfRange { vertex: c.vertex, count, what: "constraint" });
+            }
+            if !c.value.is_finite() {
+                return Err(ModelError::NonFinite { what: format!("constraint on vertex {}", c.vertex) });
+            }
+        }
+        Ok(())
+    }
+
     /// Removes every prescription of `vertex`.
     pub fn clear_vertex(&mut self, vertex: usize) {
         self.items.retain(|c| c.vertex != vertex);
@@ -316,35 +330,27 @@ impl Problem {
     pub fn validate(&self) -> Result<(), ModelError> {
         self.material.validate()?;
         let count = self.curve.vertex_count();
-        for c in self.constraints.iter() {
-            if c.vertex >= count {
-                return Err(ModelError::VertexOutOfRange { vertex: c.vertex, count, what: "constraint" });
-            }
-            if !c.value.is_finite() {
-                return Err(ModelError::NonFinite { what: format!("constraint on vertex {}", c.vertex) });
-            }
-        }
-        for l in &self.loads {
-            if l.vertex >= count {
-                return Err(ModelError::VertexOutOfRange { vertex: l.vertex, count, what: "load" });
-            }
-            if !(l.force.x.is_finite() && l.force.y.is_finite() && l.moment.is_finite()) {
-                return Err(ModelError::NonFinite { what: format!("load on vertex {}", l.vertex) });
-            }
-        }
-        Ok(())
+        self.constraints.validate(count)?;
+        load_vector(count, &self.loads).map(|_| ())
     }
+}
 
-    /// The global load vector, three entries per vertex.
-    pub fn load_vector(&self) -> Vec<f64> {
-        let mut f = vec![0.0; 3 * self.curve.vertex_count()];
-        for l in &self.loads {
-            f[3 * l.vertex] += l.force.x;
-            f[3 * l.vertex + 1] += l.force.y;
-            f[3 * l.vertex + 2] += l.moment;
+/// The global load vector of `count` vertices, three entries per vertex;
+/// refuses loads on missing vertices and non-finite loads.
+pub fn load_vector(count: usize, loads: &[Load]) -> Result<Vec<f64>, ModelError> {
+    let mut f = vec![0.0; 3 * count];
+    for l in loads {
+        if l.vertex >= count {
+            return Err(ModelError::VertexOutOfRange { vertex: l.vertex, count, what: "load" });
         }
-        f
+        if !(l.force.x.is_finite() && l.force.y.is_finite() && l.moment.is_finite()) {
+            return Err(ModelError::NonFinite { what: format!("load on vertex {}", l.vertex) });
+        }
+        f[3 * l.vertex] += l.force.x;
+        f[3 * l.vertex + 1] += l.force.y;
+        f[3 * l.vertex + 2] += l.moment;
     }
+    Ok(f)
 }
 
 /// Values of all unknowns: `q[3 i .. 3 i + 3] = (x_i, y_i, theta_i)`.

@@ -31,7 +31,7 @@ pub mod element;
 
 use std::fmt;
 
-use crate::model::{Constraints, Curve, Dof, Load, Material, ModelError, ModelKind, Problem, State};
+use crate::model::{Constraints, Curve, Load, Material, ModelError, ModelKind, Problem, State, load_vector};
 use blocks::{BlockTridiag, Factor};
 use element::ElementRest;
 
@@ -433,14 +433,7 @@ impl Solver {
     pub fn solve(&mut self, step: Step<'_>) -> Result<Equilibrium, SolveError> {
         let n = self.n;
         step.from.check_fits_count(n)?;
-        for c in step.constraints.iter() {
-            if c.vertex >= n {
-                return Err(ModelError::VertexOutOfRange { vertex: c.vertex, count: n, what: "constraint" }.into());
-            }
-            if !c.value.is_finite() {
-                return Err(ModelError::NonFinite { what: format!("constraint on vertex {}", c.vertex) }.into());
-            }
-        }
+        step.constraints.validate(n)?;
         let f0 = load_vector(n, step.from_loads)?;
         let f1 = load_vector(n, step.loads)?;
 
@@ -1196,24 +1189,4 @@ fn assemble_run(
     out
 }
 
-/// Global load vector from a list of loads.
-fn load_vector(n: usize, loads: &[Load]) -> Result<Vec<f64>, ModelError> {
-    let mut f = vec![0.0; 3 * n];
-    for l in loads {
-        if l.vertex >= n {
-            return Err(ModelError::VertexOutOfRange { vertex: l.vertex, count: n, what: "load" });
-        }
-        if !(l.force.x.is_finite() && l.force.y.is_finite() && l.moment.is_finite()) {
-            return Err(ModelError::NonFinite { what: format!("load on vertex {}", l.vertex) });
-        }
-        f[3 * l.vertex] += l.force.x;
-        f[3 * l.vertex + 1] += l.force.y;
-        f[3 * l.vertex + 2] += l.moment;
-    }
-    Ok(f)
-}
 
-/// Convenience: the dof index of `(vertex, dof)` in the global vector.
-pub fn dof_index(vertex: usize, dof: Dof) -> usize {
-    3 * vertex + dof.offset()
-}
