@@ -6,18 +6,7 @@ use flexcurve::scene::{CurveSpec, Scene, ShapeKind};
 use flexcurve::solver::{Solver, Step};
 
 /// The example of the core's contract, verbatim.
-const CONTRACT: &str = r#"{
-  "version": 1,
-  "curve": { "points": [[0, 0], [1, 0], [2, 0]], "closed": false },
-  "material": { "E": 1, "G": 1, "A": 3, "I": 1, "theory": "euler-bernoulli" },
-  "model": "nonlinear",
-  "constraints": [
-    { "vertex": 0, "fix": ["x", "y", "theta"] },
-    { "vertex": 2, "position": [1.5, 0.8] },
-    { "vertex": 1, "theta": 0.5 }
-  ],
-  "loads": [ { "vertex": 2, "force": [0, -1], "moment": 0 } ]
-}"#;
+const CONTRACT: &str = include_str!("data/contract.json");
 
 #[test]
 fn the_contract_example_builds() {

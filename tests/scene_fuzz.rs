@@ -8,18 +8,7 @@ use flexcurve::solver::Solver;
 use proptest::prelude::*;
 
 const SEEDS: &[&str] = &[
-    r#"{
-  "version": 1,
-  "curve": { "points": [[0, 0], [1, 0], [2, 0]], "closed": false },
-  "material": { "E": 1, "G": 1, "A": 3, "I": 1, "theory": "euler-bernoulli" },
-  "model": "nonlinear",
-  "constraints": [
-    { "vertex": 0, "fix": ["x", "y", "theta"] },
-    { "vertex": 2, "position": [1.5, 0.8] },
-    { "vertex": 1, "theta": 0.5 }
-  ],
-  "loads": [ { "vertex": 2, "force": [0, -1], "moment": 0 } ]
-}"#,
+    include_str!("data/contract.json"),
     r#"{ "version": 1, "curve": { "shape": "star", "vertices": 20, "tips": 5, "outer": 3, "inner": 1 },
   "constraints": [ { "vertex": 3, "x": 1 } ], "extra": { "a": [1, 2] } }"#,
     r#"{ "version": 1, "curve": { "shape": "spiral", "vertices": 30, "outer": 4, "turns": 2 },
