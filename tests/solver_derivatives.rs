@@ -244,11 +244,19 @@ fn long_assembly_equals_the_sum_of_its_elements() {
             diag_ref[a] += ev.hess.fixed_view::<3, 3>(0, 0);
             diag_ref[b] += ev.hess.fixed_view::<3, 3>(3, 3);
         }
+        // The reference reads chords off absolute positions, rounded at
+        // eps |q|; the solver reads them off displacements. They agree to
+        // that rounding times the stiffness.
+        let qmax = q.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         for i in 0..3 * n {
-            assert!((g[i] - g_ref[i]).abs() <= 1e-12 * (1.0 + g_ref[i].abs()), "closed={closed}: force {i}");
+            let stiff = diag_ref[i / 3].amax();
+            let tol = 1e-12 * (1.0 + g_ref[i].abs()) + 8.0 * f64::EPSILON * qmax * stiff;
+            assert!((g[i] - g_ref[i]).abs() <= tol, "closed={closed}: force {i}");
         }
         for v in 0..n {
-            assert!((k.diag[v] - diag_ref[v]).amax() <= 1e-12 * (1.0 + diag_ref[v].amax()), "closed={closed}: block {v}");
+            // the tangent changes by about K / l per unit of chord (l >= 0.4 here)
+            let tol = (1.0 + diag_ref[v].amax()) * (1e-12 + 32.0 * f64::EPSILON * qmax);
+            assert!((k.diag[v] - diag_ref[v]).amax() <= tol, "closed={closed}: block {v}");
         }
     }
 }

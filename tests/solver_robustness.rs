@@ -362,3 +362,70 @@ fn a_raised_cancel_flag_stops_the_solve() {
     let eq = solver.solve(step(&rest, &c)).expect("converges once the flag is down");
     assert_eq!(eq.state.point(49).y, 20.0);
 }
+
+/// A cantilever of 10,000 unit segments (slenderness L / sqrt(I/A) near
+/// 17,000) under a tip load that deflects it by half a unit: linear beam
+/// theory (v = P L^3 / 3EI, rotation P L^2 / 2EI; the geometric nonlinearity
+/// is of relative order (v/L)^2 = 1e-9). The free tip's stiffness, 3EI/L^3
+/// = 3e-12 against entries of order 10 in the tangent, is what a plain
+/// elimination from the clamp loses to cancellation (its answer was off by a
+/// third here); the solver eliminates from the free end instead.
+#[test]
+fn a_long_cantilever_under_a_tip_load_matches_beam_theory() {
+    let n = 10_001;
+    let len = (n - 1) as f64;
+    let curve = straight(n, 1.0);
+    let mat = Material::default();
+    let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+    let mut c = Constraints::new();
+    clamp(&mut c, &curve, 0);
+    let p = 1.5 * mat.e * mat.i / len.powi(3);
+    let loads = [Load { vertex: n - 1, force: Vector::new(0.0, p), moment: 0.0 }];
+    let rest = State::rest(&curve);
+    let eq = solver
+        .solve(Step { from: &rest, from_loads: &[], constraints: &c, loads: &loads })
+        .unwrap_or_else(|e| panic!("{e}"));
+    let v = eq.state.point(n - 1).y;
+    let v_ref = p * len.powi(3) / (3.0 * mat.e * mat.i);
+    assert!((v - v_ref).abs() < 1e-6 * v_ref, "tip deflection {v} vs {v_ref}");
+    let t = eq.state.theta(n - 1);
+    let t_ref = p * len * len / (2.0 * mat.e * mat.i);
+    assert!((t - t_ref).abs() < 1e-6 * t_ref, "tip rotation {t} vs {t_ref}");
+    // and the deflected shape is the cubic of linear theory along the span
+    for k in 1..8 {
+        let i = k * (n - 1) / 8;
+        let x = i as f64;
+        let w = p * x * x * (3.0 * len - x) / (6.0 * mat.e * mat.i);
+        assert!((eq.state.point(i).y - w).abs() < 1e-6 * v_ref, "vertex {i}: {} vs {w}", eq.state.point(i).y);
+    }
+}
+
+/// The tip of the same 10,000-segment cantilever dragged sideways by half a
+/// unit (its y prescribed, x free to slide): linear beam theory gives the
+/// cubic w = v x^2 (3L - x) / 2L^3 and the end force 3EI v / L^3. The pin
+/// away from the clamp is joined through the solver's small dense system,
+/// not eliminated (a pinned stretch eliminated first would be a mechanism
+/// whose round-off grows along the chain).
+#[test]
+fn a_long_cantilever_dragged_at_its_tip_bends_into_the_cubic() {
+    let n = 10_001;
+    let len = (n - 1) as f64;
+    let curve = straight(n, 1.0);
+    let mat = Material::default();
+    let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+    let mut c = Constraints::new();
+    clamp(&mut c, &curve, 0);
+    let v = 0.5;
+    c.set(n - 1, Dof::Y, v);
+    let rest = State::rest(&curve);
+    let eq = solver.solve(step(&rest, &c)).unwrap_or_else(|e| panic!("{e}"));
+    for k in 1..8 {
+        let i = k * (n - 1) / 8;
+        let x = i as f64;
+        let w = v * x * x * (3.0 * len - x) / (2.0 * len.powi(3));
+        assert!((eq.state.point(i).y - w).abs() < 1e-6 * v, "vertex {i}: {} vs {w}", eq.state.point(i).y);
+    }
+    let g = solver.internal_forces(eq.state.as_slice());
+    let f_ref = 3.0 * mat.e * mat.i * v / len.powi(3);
+    assert!((g[3 * (n - 1) + 1] - f_ref).abs() < 1e-3 * f_ref, "end force {} vs {f_ref}", g[3 * (n - 1) + 1]);
+}

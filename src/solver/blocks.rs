@@ -154,6 +154,21 @@ impl BlockTridiag {
         }
     }
 
+    /// The off-diagonal block `K[i][j]` of two neighbouring vertices.
+    pub fn offdiag(&self, i: usize, j: usize) -> Matrix3<f64> {
+        let n = self.n();
+        if i == j + 1 {
+            self.lower[j]
+        } else if j == i + 1 {
+            self.lower[i].transpose()
+        } else if i == n - 1 && j == 0 {
+            self.corner.expect("vertices 0 and n - 1 are neighbours only on a closed curve")
+        } else {
+            debug_assert!(i == 0 && j == n - 1, "vertices {i} and {j} are not neighbours");
+            self.corner.expect("vertices 0 and n - 1 are neighbours only on a closed curve").transpose()
+        }
+    }
+
     /// Largest absolute diagonal entry.
     pub fn max_diag(&self) -> f64 {
         self.diag.iter().flat_map(|d| (0..3).map(move |j| d[(j, j)].abs())).fold(0.0, f64::max)
@@ -384,5 +399,107 @@ impl Factor {
         put3(&mut x, k, w);
         self.back_substitute(&mut x);
         Some(x)
+    }
+}
+
+/// `L D L^T` factors of the tangent with one vertex, the anchor, taken out:
+/// what is left of the curve is one path (closed curve) or two (open
+/// curve), each eliminated toward the anchor.
+///
+/// Why: the pivot of a vertex is the stiffness there of the part of the
+/// curve eliminated before it, with everything later held. Eliminated from a
+/// free end, that part dangles (its condensed stiffness is exactly zero, and
+/// stays zero to round-off); eliminated from a clamp, it is held (every
+/// pivot is at least the stiffness of one element). Either way no pivot is
+/// the difference of nearly equal numbers. The plain order of [`Factor`]
+/// instead ends a clamped cantilever on the pivot of its free tip, `3 EI /
+/// L^3`, computed as a difference of numbers of order one: on 100,000 unit
+/// segments it is lost entirely. Constraints away from the anchor are not
+/// eliminated here (a pinned part would be a mechanism, whose round-off
+/// grows along the path) but joined through a small dense system; see the
+/// solver.
+#[derive(Clone, Debug, Default)]
+pub struct AnchoredFactor {
+    anchor: usize,
+    n: usize,
+    /// Vertices in elimination order; the last of each is next to the anchor.
+    paths: Vec<Vec<usize>>,
+    /// Per vertex: `D^-1`, and `L[next][v]` toward the next vertex of its path.
+    dinv: Vec<Matrix3<f64>>,
+    l: Vec<Matrix3<f64>>,
+    /// Negative eigenvalues of the factored matrix (Sylvester).
+    pub negative: usize,
+}
+
+impl AnchoredFactor {
+    pub fn anchor(&self) -> usize {
+        self.anchor
+    }
+
+    /// The vertices next to the anchor (the last of each path).
+    pub fn roots(&self) -> impl Iterator<Item = usize> + '_ {
+        self.paths.iter().filter_map(|p| p.last().copied())
+    }
+
+    /// Factors `k` with the rows and columns of vertex `anchor` removed
+    /// (exact, possibly indefinite).
+    pub fn factor(&mut self, k: &BlockTridiag, anchor: usize) -> Result<(), SingularBlock> {
+        let n = k.n();
+        let closed = k.corner.is_some();
+        if self.n != n || self.anchor != anchor || self.paths.is_empty() {
+            self.paths.clear();
+            if closed {
+                self.paths.push((1..n).map(|s| (anchor + s) % n).collect());
+            } else {
+                if anchor > 0 {
+                    self.paths.push((0..anchor).collect());
+                }
+                if anchor + 1 < n {
+                    self.paths.push((anchor + 1..n).rev().collect());
+                }
+            }
+            self.anchor = anchor;
+            self.n = n;
+            self.dinv = vec![Matrix3::zeros(); n];
+            self.l = vec![Matrix3::zeros(); n];
+        }
+        let scale = k.max_diag();
+        self.negative = 0;
+        for path in &self.paths {
+            let mut d = k.diag[path[0]];
+            for (idx, &v) in path.iter().enumerate() {
+                let (dinv, neg, _) = invert_pivot(&d, scale, false).ok_or(SingularBlock { vertex: v })?;
+                self.negative += neg;
+                self.dinv[v] = dinv;
+                if let Some(&next) = path.get(idx + 1) {
+                    let b = k.offdiag(next, v);
+                    let lv = b * dinv;
+                    d = k.diag[next] - lv * b.transpose();
+                    d = 0.5 * (d + d.transpose());
+                    self.l[v] = lv;
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Solves `K_NN x = b` in place (`N`: every vertex but the anchor, whose
+    /// entries are left as they are).
+    pub fn solve_in_place(&self, x: &mut [f64]) {
+        for path in &self.paths {
+            for w in path.windows(2) {
+                let (v, next) = (w[0], w[1]);
+                let z = v3(x, next) - self.l[v] * v3(x, v);
+                put3(x, next, z);
+            }
+            for &v in path {
+                put3(x, v, self.dinv[v] * v3(x, v));
+            }
+            for w in path.windows(2).rev() {
+                let (v, next) = (w[0], w[1]);
+                let z = v3(x, v) - self.l[v].transpose() * v3(x, next);
+                put3(x, v, z);
+            }
+        }
     }
 }

@@ -32,7 +32,7 @@ pub mod element;
 use std::fmt;
 
 use crate::model::{Constraints, Curve, Load, Material, ModelError, ModelKind, Problem, State, load_vector};
-use blocks::{BlockTridiag, Factor};
+use blocks::{AnchoredFactor, BlockTridiag, Factor};
 use element::ElementRest;
 
 /// Tuning of the solver; the defaults suit interactive editing.
@@ -150,7 +150,11 @@ pub struct Solver {
     n: usize,
     elements: Vec<ElementRest>,
     pairs: Vec<(usize, usize)>,
+    /// The rest state (absolute positions and rotations).
     rest_q: Vec<f64>,
+    /// Per element, its rest unknowns in its own origin:
+    /// `(0, 0, theta_a, chord_x, chord_y, theta_b)`.
+    rest_local: Vec<[f64; 6]>,
     rest_length: f64,
     mean_segment: f64,
     force_scale: f64,
@@ -159,6 +163,10 @@ pub struct Solver {
     cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     k: BlockTridiag,
     factor: Factor,
+    /// The factor of the accurate solve (see [`Solver::anchored_step`]).
+    anchored: AnchoredFactor,
+    /// The vertex that factor leaves out: the most constrained one.
+    anchor: usize,
     grad: Vec<f64>,
     gabs: Vec<f64>,
     /// Whether `k` holds the tangent assembled at the latest configuration
@@ -167,6 +175,9 @@ pub struct Solver {
     /// The configuration and strain energy of the latest assembly.
     fresh_q: Vec<f64>,
     fresh_energy: f64,
+    /// The state the latest solve returned, with the displacements it was
+    /// rounded from: a solve that starts there starts from the exact ones.
+    last: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 /// Energy, residual and its scale at one configuration.
@@ -189,6 +200,14 @@ impl Solver {
         let n = curve.vertex_count();
         let rest_length: f64 = elements.iter().map(|e| e.l0).sum();
         let force_scale = elements.iter().map(|e| (e.ka * e.l0).max(e.ks).max(e.kb)).fold(0.0, f64::max);
+        let rest_q = State::rest(curve).as_slice().to_vec();
+        let rest_local = pairs
+            .iter()
+            .map(|&(a, b)| {
+                let (pa, pb) = (pts[a].coords, pts[b].coords);
+                [0.0, 0.0, rest_q[3 * a + 2], pb.x - pa.x, pb.y - pa.y, rest_q[3 * b + 2]]
+            })
+            .collect();
         Ok(Solver {
             model,
             n,
@@ -197,16 +216,20 @@ impl Solver {
             force_scale,
             elements,
             pairs,
-            rest_q: State::rest(curve).as_slice().to_vec(),
+            rest_q,
+            rest_local,
             options: SolverOptions::default(),
             cancel: None,
             k: BlockTridiag::zeros(n, curve.is_closed()),
             factor: Factor::default(),
+            anchored: AnchoredFactor::default(),
+            anchor: 0,
             grad: vec![0.0; 3 * n],
             gabs: vec![0.0; 3 * n],
             k_fresh: false,
             fresh_q: Vec::new(),
             fresh_energy: 0.0,
+            last: None,
         })
     }
 
@@ -234,34 +257,39 @@ impl Solver {
         self.n
     }
 
-    fn element_q(q: &[f64], a: usize, b: usize) -> [f64; 6] {
-        [q[3 * a], q[3 * a + 1], q[3 * a + 2], q[3 * b], q[3 * b + 1], q[3 * b + 2]]
+    /// Displacements from the rest state of absolute unknowns `q`.
+    fn displacements(&self, q: &[f64]) -> Vec<f64> {
+        q.iter().zip(&self.rest_q).map(|(a, b)| a - b).collect()
     }
 
-    /// Total strain energy of a configuration.
+    /// Total strain energy of a configuration (absolute unknowns).
     pub fn strain_energy(&self, q: &[f64]) -> f64 {
+        self.strain_energy_u(&self.displacements(q))
+    }
+
+    /// Total strain energy at displacements `u`.
+    fn strain_energy_u(&self, u: &[f64]) -> f64 {
         self.elements
             .iter()
             .zip(&self.pairs)
-            .map(|(e, &(a, b))| {
-                element::energy(self.model, e, &Self::element_q(q, a, b), &Self::element_q(&self.rest_q, a, b))
-            })
+            .zip(&self.rest_local)
+            .map(|((e, &(a, b)), q0)| element::energy(self.model, e, &local_q(q0, u, a, b), q0))
             .sum()
     }
 
-    fn potential(&self, q: &[f64], f: &[f64]) -> f64 {
-        self.strain_energy(q) - q.iter().zip(f).map(|(a, b)| a * b).sum::<f64>()
+    fn potential(&self, u: &[f64], f: &[f64]) -> f64 {
+        self.strain_energy_u(u) - u.iter().zip(f).map(|(a, b)| a * b).sum::<f64>()
     }
 
     /// Internal forces (gradient of the strain energy) of a configuration.
     pub fn internal_forces(&mut self, q: &[f64]) -> Vec<f64> {
-        self.assemble(q, false);
+        self.assemble(&self.displacements(q), false);
         self.grad.clone()
     }
 
     /// The tangent stiffness (Hessian of the strain energy), unconstrained.
     pub fn tangent(&mut self, q: &[f64]) -> BlockTridiag {
-        self.assemble(q, true);
+        self.assemble(&self.displacements(q), true);
         self.k.clone()
     }
 
@@ -274,7 +302,7 @@ impl Solver {
         for c in constraints.iter() {
             fixed[3 * c.vertex + c.dof.offset()] = true;
         }
-        self.assemble(state.as_slice(), true);
+        self.assemble(&self.displacements(state.as_slice()), true);
         let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
         self.k.apply_dirichlet(&fixed, scale);
         self.factor.factor(&self.k)?;
@@ -287,14 +315,13 @@ impl Solver {
     /// nonlinear model keeps this length; the co-rotational one keeps only
     /// the chords, so its rod grows where it bends (the paper's figs. 6, 7).
     pub fn rod_length(&self, state: &State) -> f64 {
-        let q = state.as_slice();
+        let u = self.displacements(state.as_slice());
         // 5-point Gauss-Legendre on [0, 1].
         const X: [f64; 5] = [0.046910077030668, 0.230765344947158, 0.5, 0.769234655052842, 0.953089922969332];
         const W: [f64; 5] = [0.118463442528095, 0.239314335249683, 0.284444444444444, 0.239314335249683, 0.118463442528095];
         let mut total = 0.0;
-        for (e, &(a, b)) in self.elements.iter().zip(&self.pairs) {
-            let qe = Self::element_q(q, a, b);
-            let m = element::modes(self.model, e, &qe, &Self::element_q(&self.rest_q, a, b));
+        for ((e, &(a, b)), q0) in self.elements.iter().zip(&self.pairs).zip(&self.rest_local) {
+            let m = element::modes(self.model, e, &local_q(q0, &u, a, b), q0);
             let l = m.r1 + e.l0;
             let (t1, t2) = ((m.r3 - m.r2) / 2.0, (m.r3 + m.r2) / 2.0);
             // w(x) = l (t1 (x - 2x^2 + x^3) + t2 (x^3 - x^2)), x in [0, 1]: w' in chord units.
@@ -311,7 +338,7 @@ impl Solver {
     }
 
     /// Assembles energy, gradient, per-dof force magnitudes and, if asked,
-    /// the tangent. Returns the strain energy.
+    /// the tangent at displacements `q`. Returns the strain energy.
     fn assemble(&mut self, q: &[f64], hessian: bool) -> f64 {
         self.grad.iter_mut().for_each(|g| *g = 0.0);
         self.gabs.iter_mut().for_each(|g| *g = 0.0);
@@ -322,7 +349,7 @@ impl Solver {
         let closed = self.k.corner.is_some();
         // Elements joining (e, e + 1); a closed curve's last one closes it.
         let open = if closed { self.elements.len() - 1 } else { self.elements.len() };
-        let ctx = RunContext { model: self.model, q, rest_q: &self.rest_q, hessian };
+        let ctx = RunContext { model: self.model, q, hessian };
         let mut energy;
         if open >= PARALLEL_ELEMENTS {
             // Two halves on two threads, each writing its own vertices; the
@@ -334,9 +361,10 @@ impl Solver {
             let (g1, g2) = self.grad.split_at_mut(3 * mid);
             let (a1, a2) = self.gabs.split_at_mut(3 * mid);
             let (e1, e2) = self.elements[..open].split_at(mid);
+            let (r1, r2) = self.rest_local[..open].split_at(mid);
             let (first, second) = std::thread::scope(|scope| {
-                let h = scope.spawn(|| assemble_run(&ctx, e2, mid, d2, l2, g2, a2));
-                let first = assemble_run(&ctx, e1, 0, d1, l1, g1, a1);
+                let h = scope.spawn(|| assemble_run(&ctx, e2, r2, mid, d2, l2, g2, a2));
+                let first = assemble_run(&ctx, e1, r1, 0, d1, l1, g1, a1);
                 (first, h.join().expect("assembly thread"))
             });
             energy = first.energy + second.energy;
@@ -346,12 +374,13 @@ impl Solver {
                 self.gabs[3 * mid + k] += first.gabs_last[k];
             }
         } else {
-            energy = assemble_run(&ctx, &self.elements[..open], 0, &mut self.k.diag, &mut self.k.lower, &mut self.grad, &mut self.gabs).energy;
+            energy = assemble_run(&ctx, &self.elements[..open], &self.rest_local[..open], 0, &mut self.k.diag, &mut self.k.lower, &mut self.grad, &mut self.gabs).energy;
         }
         if closed {
             let (a, b) = self.pairs[open];
             let e = &self.elements[open];
-            let ev = element::evaluate(self.model, e, &Self::element_q(q, a, b), &Self::element_q(&self.rest_q, a, b));
+            let q0 = &self.rest_local[open];
+            let ev = element::evaluate(self.model, e, &local_q(q0, q, a, b), q0);
             energy += ev.energy;
             for k in 0..3 {
                 self.grad[3 * a + k] += ev.grad[k];
@@ -385,7 +414,7 @@ impl Solver {
     /// Residual `grad - f` on free dofs into `r` (zero on fixed ones) after
     /// an assembly, with the convergence test.
     fn residual(&self, energy: f64, q: &[f64], f: &[f64], fixed: &[bool], r: &mut [f64]) -> Residual {
-        let atol = 1e-12 * self.force_scale;
+        let atol = 16.0 * f64::EPSILON * self.force_scale;
         let tol = self.options.tolerance;
         let mut max_abs: f64 = 0.0;
         let mut converged = true;
@@ -409,7 +438,7 @@ impl Solver {
             let floor = if self.k_fresh { f64::EPSILON * self.k.abs_row_dot(i, q) } else { 0.0 };
             if a > bound + 8.0 * floor {
                 converged = false;
-                if a > 1e-7 * scale + 1e-10 * self.force_scale + 64.0 * floor {
+                if a > 1e-7 * scale + 1e-13 * self.force_scale + 64.0 * floor {
                     near = false;
                 }
             }
@@ -437,17 +466,24 @@ impl Solver {
         let f0 = load_vector(n, step.from_loads)?;
         let f1 = load_vector(n, step.loads)?;
 
+        // The solver's unknowns are displacements from the rest state.
+        let from = step.from.as_slice();
+        let mut q = match self.last.take() {
+            Some((state, u)) if state == from => u,
+            _ => self.displacements(from),
+        };
         let mut fixed = vec![false; 3 * n];
-        let mut target = step.from.as_slice().to_vec();
+        let mut target = q.clone();
         for c in step.constraints.iter() {
             let i = 3 * c.vertex + c.dof.offset();
             fixed[i] = true;
-            target[i] = c.value;
+            target[i] = c.value - self.rest_q[i];
         }
         let user_fixed = fixed.clone();
-        self.hold_free_rigid_modes(step.from.as_slice(), step.constraints, &mut fixed, &f1)?;
-
-        let mut q = step.from.as_slice().to_vec();
+        self.hold_free_rigid_modes(from, step.constraints, &mut fixed, &f1)?;
+        // The most constrained vertex (the first of equals) anchors the
+        // accurate solve.
+        self.anchor = (0..n).max_by_key(|&v| ((0..3).filter(|&j| fixed[3 * v + j]).count(), std::cmp::Reverse(v))).unwrap_or(0);
         let mut report = Report {
             converged: false,
             iterations: 0,
@@ -473,12 +509,23 @@ impl Solver {
         let mut r = vec![0.0; 3 * n];
         let res = self.residual(energy, &q, &f1, &user_fixed, &mut r);
         report.residual = res.max_abs;
-        report.energy = res.potential;
+        report.energy = res.potential - f1.iter().zip(&self.rest_q).map(|(a, b)| a * b).sum::<f64>();
         report.converged = true;
-        let state = State::from_vec(q).map_err(|_| SolveError::NotConverged {
+        // Absolute unknowns; prescribed and held ones exactly as given.
+        let mut abs: Vec<f64> = q.iter().zip(&self.rest_q).map(|(a, b)| a + b).collect();
+        for i in 0..3 * n {
+            if fixed[i] {
+                abs[i] = from[i];
+            }
+        }
+        for c in step.constraints.iter() {
+            abs[3 * c.vertex + c.dof.offset()] = c.value;
+        }
+        let state = State::from_vec(abs).map_err(|_| SolveError::NotConverged {
             iterations: report.iterations,
             residual: f64::NAN,
         })?;
+        self.last = Some((state.as_slice().to_vec(), q));
         Ok(Equilibrium { state, report })
     }
 
@@ -685,13 +732,23 @@ impl Solver {
         let mut kdc = vec![0.0; n3];
         self.k.mul_vec(&dc, &mut kdc);
         let mut rhs: Vec<f64> = (0..n3).map(|i| if fixed[i] { 0.0 } else { -(r[i] + kdc[i]) }).collect();
-        let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
-        self.k.apply_dirichlet(fixed, scale);
-        self.k_fresh = false;
-        if self.factor.factor_modified(&self.k).is_ok() {
-            let stable = self.factor.is_positive_definite();
+        let mut accurate = vec![0.0; n3];
+        let anch = self.anchored_step(&r, Some(&dc), fixed, &mut accurate);
+        let anchored = anch == Some(0);
+        let factored = anchored || {
+            let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
+            self.k.apply_dirichlet(fixed, scale);
+            self.k_fresh = false;
+            self.factor.factor_modified(&self.k).is_ok()
+        };
+        if factored {
+            let stable = anchored || self.factor.is_positive_definite();
             report.iterations += 1;
-            self.factor.solve_in_place(&mut rhs);
+            if anchored {
+                rhs = accurate;
+            } else {
+                self.factor.solve_in_place(&mut rhs);
+            }
             let max_rot = (0..self.n).filter(|v| !fixed[3 * v + 2]).map(|v| rhs[3 * v + 2].abs()).fold(0.0, f64::max);
             // A predictor from an indefinite tangent, one that turns vertices
             // by more than a radian, or one the factorisation could not
@@ -712,6 +769,156 @@ impl Solver {
         Ok(self.model == ModelKind::Linear || self.max_relative_rotation_change(q, trial) <= 1.5)
     }
 
+    /// The Newton step `dq` of the residual `r` (zero on fixed dofs) with
+    /// prescribed increments `g` on the fixed dofs (zero if `None`), solved
+    /// accurately on long curves: the tangent `self.k` (unconstrained) is
+    /// factored without the anchor vertex ([`AnchoredFactor`]), and the
+    /// anchor's free dofs and the other constraints are joined through a
+    /// small dense system for them and the constraint forces (Lagrange
+    /// multipliers), the bordered system
+    ///
+    /// ```text
+    /// [ K_NN  K_NR  -P ] [dq_N]   [-r_N - K_NF g_F]
+    /// [ K_RN  K_RR   0 ] [dq_R] = [-r_R - K_RF g_F]
+    /// [ -P^T   0     0 ] [ l  ]   [      -g_C     ]
+    /// ```
+    ///
+    /// (`N` all vertices but the anchor, `R` the anchor's free dofs, `C` the
+    /// fixed dofs off the anchor, `P` their columns of the identity). By
+    /// Haynsworth's inertia additivity the tangent on the free dofs has
+    /// `neg(K_NN) + neg(T) - |C|` negative eigenvalues (`T` the Schur
+    /// complement of `K_NN`): returns that count, filling `dq` only when it
+    /// is zero. `None`: not applicable (too many constraints, or a singular
+    /// factor); the caller falls back to the plain elimination.
+    fn anchored_step(&mut self, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64]) -> Option<usize> {
+        let n = self.n;
+        let n3 = 3 * n;
+        let a = self.anchor;
+        let closed = self.k.corner.is_some();
+        let cons: Vec<usize> = (0..n3).filter(|&i| fixed[i] && i / 3 != a).collect();
+        if cons.len() > MAX_JOINED || n < 3 {
+            return None;
+        }
+        let free_e: Vec<usize> = (0..3).filter(|&j| !fixed[3 * a + j]).collect();
+        let g_at = |i: usize| g.map_or(0.0, |g| if fixed[i] { g[i] } else { 0.0 });
+        let g_e = nalgebra::Vector3::new(g_at(3 * a), g_at(3 * a + 1), g_at(3 * a + 2));
+        self.anchored.factor(&self.k, a).ok()?;
+        let neighbours: Vec<usize> = if closed {
+            vec![(a + n - 1) % n, (a + 1) % n]
+        } else {
+            [a.checked_sub(1), (a + 1 < n).then_some(a + 1)].into_iter().flatten().collect()
+        };
+        // y0 = K_NN^-1 (-r_N), Y = K_NN^-1 K_NE (only if the anchor moves or
+        // has free dofs), Z = K_NN^-1 P.
+        let mut y0: Vec<f64> = (0..n3).map(|i| if i / 3 == a { 0.0 } else { -r[i] }).collect();
+        self.anchored.solve_in_place(&mut y0);
+        let need_y = !free_e.is_empty() || g_e != nalgebra::Vector3::zeros();
+        let mut ycols: Vec<Vec<f64>> = Vec::new();
+        if need_y {
+            for e in 0..3 {
+                let mut col = vec![0.0; n3];
+                for &nb in &neighbours {
+                    let b = self.k.offdiag(nb, a);
+                    for k in 0..3 {
+                        col[3 * nb + k] += b[(k, e)];
+                    }
+                }
+                self.anchored.solve_in_place(&mut col);
+                ycols.push(col);
+            }
+        }
+        let mut zcols: Vec<Vec<f64>> = Vec::with_capacity(cons.len());
+        for &c in &cons {
+            let mut col = vec![0.0; n3];
+            col[c] = 1.0;
+            self.anchored.solve_in_place(&mut col);
+            zcols.push(col);
+        }
+        // Schur complement S = K_EE - K_EN Y, and K_EN y0.
+        let mut s = self.k.diag[a];
+        let mut ken_y0 = nalgebra::Vector3::zeros();
+        for &nb in &neighbours {
+            let b = self.k.offdiag(a, nb);
+            ken_y0 += b * blocks::v3(&y0, nb);
+            if need_y {
+                let y = nalgebra::Matrix3::from_fn(|k, e| ycols[e][3 * nb + k]);
+                s -= b * y;
+            }
+        }
+        let m_at = |ci: usize, e: usize| if need_y { ycols[e][cons[ci]] } else { 0.0 };
+        // T [dq_R; l] = rhs, T = [[S_RR, M_R^T], [M_R, -G]].
+        let (nr, nc) = (free_e.len(), cons.len());
+        let size = nr + nc;
+        let mut t = nalgebra::DMatrix::<f64>::zeros(size, size);
+        let mut rhs = nalgebra::DVector::<f64>::zeros(size);
+        for (x, &j) in free_e.iter().enumerate() {
+            for (y, &k) in free_e.iter().enumerate() {
+                t[(x, y)] = s[(j, k)];
+            }
+            rhs[x] = -r[3 * a + j] - ken_y0[j] - (s.row(j) * g_e)[0];
+        }
+        for ci in 0..nc {
+            for (x, &j) in free_e.iter().enumerate() {
+                t[(nr + ci, x)] = m_at(ci, j);
+                t[(x, nr + ci)] = m_at(ci, j);
+            }
+            for cj in 0..nc {
+                t[(nr + ci, nr + cj)] = -zcols[cj][cons[ci]];
+            }
+            let mg: f64 = (0..3).map(|e| m_at(ci, e) * g_e[e]).sum();
+            rhs[nr + ci] = y0[cons[ci]] - g_at(cons[ci]) - mg;
+        }
+        // Inertia and solve on the diagonally scaled system (a congruence:
+        // same inertia), whose entries are of order one.
+        let d: Vec<f64> = (0..size).map(|i| if t[(i, i)] != 0.0 { 1.0 / t[(i, i)].abs().sqrt() } else { 1.0 }).collect();
+        let ts = nalgebra::DMatrix::from_fn(size, size, |i, j| d[i] * t[(i, j)] * d[j]);
+        let eig = (size > 0).then(|| ts.symmetric_eigen());
+        let mut neg_t = 0;
+        let mut u = nalgebra::DVector::<f64>::zeros(size);
+        if let Some(eig) = &eig {
+            let top = eig.eigenvalues.iter().fold(0.0f64, |m, l| m.max(l.abs()));
+            if !top.is_finite() || eig.eigenvalues.iter().any(|l| l.abs() <= 1e-13 * top) {
+                return None;
+            }
+            neg_t = eig.eigenvalues.iter().filter(|&&l| l < 0.0).count();
+            let rs = nalgebra::DVector::from_fn(size, |i, _| d[i] * rhs[i]);
+            let w = eig.eigenvectors.transpose() * rs;
+            let w = nalgebra::DVector::from_fn(size, |i, _| w[i] / eig.eigenvalues[i]);
+            u = &eig.eigenvectors * w;
+        }
+        let negative = (self.anchored.negative + neg_t).checked_sub(nc)?;
+        if negative > 0 {
+            return Some(negative);
+        }
+        let mut dq_e = g_e;
+        for (x, &j) in free_e.iter().enumerate() {
+            dq_e[j] = d[x] * u[x];
+        }
+        for i in 0..n3 {
+            if i / 3 == a {
+                continue;
+            }
+            let mut v = y0[i];
+            if need_y {
+                v -= (0..3).map(|e| ycols[e][i] * dq_e[e]).sum::<f64>();
+            }
+            for ci in 0..nc {
+                v += zcols[ci][i] * d[nr + ci] * u[nr + ci];
+            }
+            dq[i] = v;
+        }
+        for e in 0..3 {
+            dq[3 * a + e] = dq_e[e];
+        }
+        for &c in &cons {
+            dq[c] = g_at(c);
+        }
+        if dq.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        Some(0)
+    }
+
     /// Largest change of an element's relative rotation between two states:
     /// a sub-step must follow the curve continuously, never jump a turn.
     fn max_relative_rotation_change(&self, a: &[f64], b: &[f64]) -> f64 {
@@ -730,10 +937,9 @@ impl Solver {
             return rot + chord_turn;
         }
         let mut worst: f64 = 0.0;
-        for (e, &(i, j)) in self.elements.iter().zip(&self.pairs) {
-            let q0 = Self::element_q(&self.rest_q, i, j);
-            let ma = element::modes(self.model, e, &Self::element_q(a, i, j), &q0);
-            let mb = element::modes(self.model, e, &Self::element_q(b, i, j), &q0);
+        for ((e, &(i, j)), q0) in self.elements.iter().zip(&self.pairs).zip(&self.rest_local) {
+            let ma = element::modes(self.model, e, &local_q(q0, a, i, j), q0);
+            let mb = element::modes(self.model, e, &local_q(q0, b, i, j), q0);
             worst = worst.max((ma.r2 - mb.r2).abs()).max((ma.r3 - mb.r3).abs());
         }
         worst
@@ -788,15 +994,23 @@ impl Solver {
             if res.converged && inertia_known && negative_dir.is_none() {
                 return Ok(());
             }
-            let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
-            self.k.apply_dirichlet(fixed, scale);
-            self.k_fresh = false;
             report.iterations += 1;
             negative_dir = None;
-            let ok = self.factor.factor_modified(&self.k).is_ok();
-            if ok && !self.factor.is_positive_definite() {
-                negative_dir = self.factor.negative_direction();
-            }
+            // The accurate solve when the constrained tangent is positive
+            // definite; else the plain elimination with modified pivots,
+            // which also gives directions of negative curvature.
+            let anch = self.anchored_step(&r, None, fixed, &mut step);
+            let anchored = anch == Some(0);
+            let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
+            let ok = anchored || {
+                self.k.apply_dirichlet(fixed, scale);
+                self.k_fresh = false;
+                let ok = self.factor.factor_modified(&self.k).is_ok();
+                if ok && !self.factor.is_positive_definite() {
+                    negative_dir = self.factor.negative_direction();
+                }
+                ok
+            };
             inertia_known = ok;
             if res.converged {
                 if let Some(d) = negative_dir.take() {
@@ -822,7 +1036,7 @@ impl Solver {
                 }
             }
             let exact = ok && negative_dir.is_none();
-            if !ok {
+            if !ok && !anchored {
                 // Singular pivots: shift the diagonal until it factors.
                 let mut shift = 1e-8;
                 loop {
@@ -837,11 +1051,13 @@ impl Solver {
                     shift *= 10.0;
                 }
             }
-            for i in 0..n3 {
-                step[i] = -r[i];
+            if !anchored {
+                for i in 0..n3 {
+                    step[i] = -r[i];
+                }
+                self.factor.solve_in_place(&mut step);
             }
-            self.factor.solve_in_place(&mut step);
-            if exact {
+            if exact && !anchored {
                 // One step of iterative refinement against the tangent itself.
                 self.k.mul_vec(&step, &mut work);
                 for i in 0..n3 {
@@ -889,7 +1105,7 @@ impl Solver {
                     trial[i] = q[i] + alpha * step[i];
                 }
                 let full = attempt == 0;
-                let e = if full { self.assemble(&trial, true) } else { self.strain_energy(&trial) };
+                let e = if full { self.assemble(&trial, true) } else { self.strain_energy_u(&trial) };
                 let p = e - trial.iter().zip(f).map(|(a, b)| a * b).sum::<f64>();
                 if p.is_finite() && p <= res.potential + 1e-4 * alpha * slope {
                     accepted = true;
@@ -1126,6 +1342,10 @@ impl Solver {
     }
 }
 
+/// Constraints off the anchor joined through the dense system of
+/// [`Solver::anchored_step`] at most; past this, the plain elimination.
+const MAX_JOINED: usize = 48;
+
 /// Curves with at least this many open elements are assembled on two threads.
 const PARALLEL_ELEMENTS: usize = 4096;
 
@@ -1133,7 +1353,6 @@ const PARALLEL_ELEMENTS: usize = 4096;
 struct RunContext<'a> {
     model: ModelKind,
     q: &'a [f64],
-    rest_q: &'a [f64],
     hessian: bool,
 }
 
@@ -1151,6 +1370,7 @@ struct RunPartial {
 fn assemble_run(
     ctx: &RunContext<'_>,
     elements: &[ElementRest],
+    rest_local: &[[f64; 6]],
     first: usize,
     diag: &mut [nalgebra::Matrix3<f64>],
     lower: &mut [nalgebra::Matrix3<f64>],
@@ -1159,9 +1379,9 @@ fn assemble_run(
 ) -> RunPartial {
     let mut out =
         RunPartial { energy: 0.0, diag_last: nalgebra::Matrix3::zeros(), grad_last: [0.0; 3], gabs_last: [0.0; 3] };
-    for (la, e) in elements.iter().enumerate() {
+    for (la, (e, q0)) in elements.iter().zip(rest_local).enumerate() {
         let (a, b) = (first + la, first + la + 1);
-        let ev = element::evaluate(ctx.model, e, &Solver::element_q(ctx.q, a, b), &Solver::element_q(ctx.rest_q, a, b));
+        let ev = element::evaluate(ctx.model, e, &local_q(q0, ctx.q, a, b), q0);
         out.energy += ev.energy;
         let lb = la + 1;
         let inside = lb < diag.len();
@@ -1190,3 +1410,21 @@ fn assemble_run(
 }
 
 
+
+/// The unknowns of the element joining `a` and `b` at displacements `u`, in
+/// the element's own origin: `(0, 0, theta_a, chord_x, chord_y, theta_b)`
+/// from its rest ones `q0`. Elements see only chords, so the resolution of
+/// a chord is that of the displacements, not of the absolute positions
+/// (which, on a curve 100,000 segments long, would round every chord at
+/// 1e-11 and fill the residual and tangent with spurious axial forces).
+#[inline]
+fn local_q(q0: &[f64; 6], u: &[f64], a: usize, b: usize) -> [f64; 6] {
+    [
+        0.0,
+        0.0,
+        q0[2] + u[3 * a + 2],
+        q0[3] + (u[3 * b] - u[3 * a]),
+        q0[4] + (u[3 * b + 1] - u[3 * a + 1]),
+        q0[5] + u[3 * b + 2],
+    ]
+}
