@@ -5,7 +5,7 @@
 
 mod support;
 
-use flexcurve::solver::blocks::{AnchoredFactor, BlockTridiag, Factor};
+use flexcurve::solver::blocks::{BlockTridiag, Factor};
 use nalgebra::{DMatrix, DVector, Matrix3};
 use support::Rng;
 
@@ -113,60 +113,33 @@ fn prescribed_rows_become_identity() {
     }
 }
 
-/// The anchored factorisation solves the matrix with the anchor's rows and
-/// columns taken out, and counts that matrix's negative eigenvalues, like
-/// the dense reference; every anchor of open and closed curves.
+/// Factoring through a mask equals factoring the matrix with the masked rows
+/// and columns replaced by the identity (`apply_dirichlet`), which it leaves
+/// untouched: same solutions, same inertia.
 #[test]
-fn anchored_ldlt_solves_the_matrix_without_its_anchor() {
+fn masked_factor_equals_the_factor_of_the_masked_matrix() {
     let mut rng = Rng::new(8);
-    for case in 0..60 {
+    for case in 0..40 {
         let closed = case % 2 == 1;
         let n = 3 + case % 8;
-        let anchor = (case / 2) % n;
         let shift = if case % 3 == 0 { 12.0 } else { rng.uniform(-2.0, 2.0) };
         let k = random_matrix(&mut rng, n, closed, shift);
-        let full = dense(&k);
-        let keep: Vec<usize> = (0..3 * n).filter(|i| i / 3 != anchor).collect();
-        let d = DMatrix::from_fn(keep.len(), keep.len(), |i, j| full[(keep[i], keep[j])]);
-        let mut f = AnchoredFactor::default();
-        if f.factor(&k, anchor).is_err() {
+        let fixed: Vec<bool> = (0..3 * n).map(|_| rng.uniform(0.0, 1.0) < 0.3).collect();
+        let mut masked = k.clone();
+        masked.apply_dirichlet(&fixed, 7.0);
+        let (mut f1, mut f2) = (Factor::default(), Factor::default());
+        let (r1, r2) = (f1.factor(&masked), f2.factor_masked(&k, &fixed, 7.0));
+        assert_eq!(r1.is_ok(), r2.is_ok(), "case {case}");
+        if r1.is_err() {
             continue;
         }
-        let b: Vec<f64> = (0..3 * n).map(|i| if i / 3 == anchor { 0.0 } else { rng.uniform(-1.0, 1.0) }).collect();
-        let mut x = b.clone();
-        f.solve_in_place(&mut x);
-        let bk = DVector::from_iterator(keep.len(), keep.iter().map(|&i| b[i]));
-        let x_ref = d.clone().lu().solve(&bk).expect("nonsingular");
-        for (row, &i) in keep.iter().enumerate() {
-            assert!((x[i] - x_ref[row]).abs() <= 1e-8 * (1.0 + x_ref[row].abs()), "case {case}: x[{i}]");
+        assert_eq!(f1.negative, f2.negative, "case {case}: inertia");
+        let b: Vec<f64> = (0..3 * n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let (mut x1, mut x2) = (b.clone(), b);
+        f1.solve_in_place(&mut x1);
+        f2.solve_in_place(&mut x2);
+        for i in 0..3 * n {
+            assert!((x1[i] - x2[i]).abs() <= 1e-12 * (1.0 + x1[i].abs()), "case {case}: x[{i}]");
         }
-        let eig = d.symmetric_eigen();
-        let neg = eig.eigenvalues.iter().filter(|&&l| l < 0.0).count();
-        assert_eq!(f.negative, neg, "case {case}: inertia");
     }
-}
-
-/// On a clamped chain of 10,000 unit beam elements, a unit force at the free
-/// tip deflects it by L^3 / 3EI (linear beam theory, exact for cubic
-/// elements): the anchored elimination, from the tip toward the clamp, gets
-/// it to round-off, where the plain one, ending on the tip's pivot, does not.
-#[test]
-fn anchored_ldlt_keeps_the_tip_stiffness_of_a_long_cantilever() {
-    use flexcurve::model::{Curve, Material, ModelKind, Point, State};
-    use flexcurve::solver::Solver;
-    let n = 10_000;
-    let curve = Curve::new((0..n).map(|i| Point::new(i as f64, 0.0)).collect(), false).unwrap();
-    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
-    let k = solver.tangent(State::rest(&curve).as_slice());
-    let mut f = AnchoredFactor::default();
-    f.factor(&k, 0).unwrap();
-    assert_eq!(f.negative, 0);
-    let mut x = vec![0.0; 3 * n];
-    x[3 * (n - 1) + 1] = 1.0;
-    f.solve_in_place(&mut x);
-    let len = (n - 1) as f64;
-    let v_ref = len.powi(3) / 3.0;
-    assert!((x[3 * (n - 1) + 1] - v_ref).abs() < 1e-9 * v_ref, "tip {} vs {v_ref}", x[3 * (n - 1) + 1]);
-    // the tip rotation, L^2 / 2EI
-    assert!((x[3 * (n - 1) + 2] - len * len / 2.0).abs() < 1e-9 * len * len);
 }

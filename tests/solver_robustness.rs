@@ -273,8 +273,9 @@ fn failures_are_values() {
 /// down to the floor that the resolution of the stored coordinates allows,
 /// and its answer agrees with the same rod solved on a 10x coarser chain
 /// (the discretisation error of the coarse chain bounds the difference).
-/// (100,000 vertices of this rod, segments a hundredth of its thickness, are
-/// beyond the block factorisation without pivoting: see the issue notes.)
+/// (100,000 vertices of this rod, segments a thousandth of its thickness,
+/// converge slowly and only to a relative residual near 1e-3: see the
+/// issue notes.)
 #[test]
 fn long_chain_converges_on_the_true_residual() {
     let len = 100.0;
@@ -363,69 +364,77 @@ fn a_raised_cancel_flag_stops_the_solve() {
     assert_eq!(eq.state.point(49).y, 20.0);
 }
 
-/// A cantilever of 10,000 unit segments (slenderness L / sqrt(I/A) near
-/// 17,000) under a tip load that deflects it by half a unit: linear beam
-/// theory (v = P L^3 / 3EI, rotation P L^2 / 2EI; the geometric nonlinearity
-/// is of relative order (v/L)^2 = 1e-9). The free tip's stiffness, 3EI/L^3
-/// = 3e-12 against entries of order 10 in the tangent, is what a plain
-/// elimination from the clamp loses to cancellation (its answer was off by a
-/// third here); the solver eliminates from the free end instead.
+/// Cantilevers of 10,000 and 100,000 unit segments (slenderness L /
+/// sqrt(I/A) up to 170,000) under a tip load that deflects them by a
+/// thousandth of their length: linear beam theory (v = P L^3 / 3EI,
+/// rotation P L^2 / 2EI, the cubic along the span), whose geometric
+/// nonlinearity is of relative order (P L^2 / EI)^2 / 3 = 3e-6 here. In
+/// absolute coordinates the free tip's stiffness, 3EI/L^3 = 3e-15 against
+/// entries of order 10 in the tangent, is lost to cancellation by any
+/// elimination (a plain one from the clamp was off by a third already at
+/// 10,000); the solver's chain coordinates keep it. At 100,000 the load,
+/// 3e-13, is only thirty times the residual floor (16 eps EA = 1e-14), which
+/// bounds the agreement there to 2e-4.
 #[test]
-fn a_long_cantilever_under_a_tip_load_matches_beam_theory() {
-    let n = 10_001;
-    let len = (n - 1) as f64;
-    let curve = straight(n, 1.0);
-    let mat = Material::default();
-    let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
-    let mut c = Constraints::new();
-    clamp(&mut c, &curve, 0);
-    let p = 1.5 * mat.e * mat.i / len.powi(3);
-    let loads = [Load { vertex: n - 1, force: Vector::new(0.0, p), moment: 0.0 }];
-    let rest = State::rest(&curve);
-    let eq = solver
-        .solve(Step { from: &rest, from_loads: &[], constraints: &c, loads: &loads })
-        .unwrap_or_else(|e| panic!("{e}"));
-    let v = eq.state.point(n - 1).y;
-    let v_ref = p * len.powi(3) / (3.0 * mat.e * mat.i);
-    assert!((v - v_ref).abs() < 1e-6 * v_ref, "tip deflection {v} vs {v_ref}");
-    let t = eq.state.theta(n - 1);
-    let t_ref = p * len * len / (2.0 * mat.e * mat.i);
-    assert!((t - t_ref).abs() < 1e-6 * t_ref, "tip rotation {t} vs {t_ref}");
-    // and the deflected shape is the cubic of linear theory along the span
-    for k in 1..8 {
-        let i = k * (n - 1) / 8;
-        let x = i as f64;
-        let w = p * x * x * (3.0 * len - x) / (6.0 * mat.e * mat.i);
-        assert!((eq.state.point(i).y - w).abs() < 1e-6 * v_ref, "vertex {i}: {} vs {w}", eq.state.point(i).y);
+fn long_cantilevers_under_a_tip_load_match_beam_theory() {
+    for (n, tol) in [(10_001, 2e-5), (100_001, 2e-4)] {
+        let len = (n - 1) as f64;
+        let curve = straight(n, 1.0);
+        let mat = Material::default();
+        let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+        let mut c = Constraints::new();
+        clamp(&mut c, &curve, 0);
+        let v_ref = len / 1000.0;
+        let p = 3.0 * mat.e * mat.i * v_ref / len.powi(3);
+        let loads = [Load { vertex: n - 1, force: Vector::new(0.0, p), moment: 0.0 }];
+        let rest = State::rest(&curve);
+        let eq = solver
+            .solve(Step { from: &rest, from_loads: &[], constraints: &c, loads: &loads })
+            .unwrap_or_else(|e| panic!("{n}: {e}"));
+        let v = eq.state.point(n - 1).y;
+        assert!((v - v_ref).abs() < tol * v_ref, "{n}: tip deflection {v} vs {v_ref}");
+        let t = eq.state.theta(n - 1);
+        let t_ref = p * len * len / (2.0 * mat.e * mat.i);
+        assert!((t - t_ref).abs() < tol * t_ref, "{n}: tip rotation {t} vs {t_ref}");
+        for k in 1..8 {
+            let i = k * (n - 1) / 8;
+            let x = i as f64;
+            let w = p * x * x * (3.0 * len - x) / (6.0 * mat.e * mat.i);
+            assert!((eq.state.point(i).y - w).abs() < tol * v_ref, "{n}: vertex {i}: {} vs {w}", eq.state.point(i).y);
+        }
     }
 }
 
-/// The tip of the same 10,000-segment cantilever dragged sideways by half a
-/// unit (its y prescribed, x free to slide): linear beam theory gives the
-/// cubic w = v x^2 (3L - x) / 2L^3 and the end force 3EI v / L^3. The pin
-/// away from the clamp is joined through the solver's small dense system,
-/// not eliminated (a pinned stretch eliminated first would be a mechanism
-/// whose round-off grows along the chain).
+/// The tips of the same cantilevers dragged sideways by half a unit (y
+/// prescribed, x free to slide): linear beam theory gives the cubic w = v
+/// x^2 (3L - x) / 2L^3. The pin is joined to the chain by a Lagrange
+/// multiplier; the step that does it is refined once against the
+/// cancellation of the free and constrained responses.
 #[test]
-fn a_long_cantilever_dragged_at_its_tip_bends_into_the_cubic() {
-    let n = 10_001;
-    let len = (n - 1) as f64;
-    let curve = straight(n, 1.0);
-    let mat = Material::default();
-    let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
-    let mut c = Constraints::new();
-    clamp(&mut c, &curve, 0);
-    let v = 0.5;
-    c.set(n - 1, Dof::Y, v);
-    let rest = State::rest(&curve);
-    let eq = solver.solve(step(&rest, &c)).unwrap_or_else(|e| panic!("{e}"));
-    for k in 1..8 {
-        let i = k * (n - 1) / 8;
-        let x = i as f64;
-        let w = v * x * x * (3.0 * len - x) / (2.0 * len.powi(3));
-        assert!((eq.state.point(i).y - w).abs() < 1e-6 * v, "vertex {i}: {} vs {w}", eq.state.point(i).y);
+fn long_cantilevers_dragged_at_the_tip_bend_into_the_cubic() {
+    for n in [10_001, 100_001] {
+        let len = (n - 1) as f64;
+        let curve = straight(n, 1.0);
+        let mat = Material::default();
+        let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+        let mut c = Constraints::new();
+        clamp(&mut c, &curve, 0);
+        let v = 0.5;
+        c.set(n - 1, Dof::Y, v);
+        let rest = State::rest(&curve);
+        let eq = solver.solve(step(&rest, &c)).unwrap_or_else(|e| panic!("{n}: {e}"));
+        for k in 1..8 {
+            let i = k * (n - 1) / 8;
+            let x = i as f64;
+            let w = v * x * x * (3.0 * len - x) / (2.0 * len.powi(3));
+            assert!((eq.state.point(i).y - w).abs() < 1e-6 * v, "{n}: vertex {i}: {} vs {w}", eq.state.point(i).y);
+        }
+        if n == 10_001 {
+            // The end force, 1.5e-12 here, is a hundred times the solver's
+            // absolute residual floor (16 eps EA = 1e-14): it matches to that.
+            let g = solver.internal_forces(eq.state.as_slice());
+            let f_ref = 3.0 * mat.e * mat.i * v / len.powi(3);
+            assert!((g[3 * (n - 1) + 1] - f_ref).abs() < 1e-2 * f_ref, "end force {} vs {f_ref}", g[3 * (n - 1) + 1]);
+        }
     }
-    let g = solver.internal_forces(eq.state.as_slice());
-    let f_ref = 3.0 * mat.e * mat.i * v / len.powi(3);
-    assert!((g[3 * (n - 1) + 1] - f_ref).abs() < 1e-3 * f_ref, "end force {} vs {f_ref}", g[3 * (n - 1) + 1]);
 }

@@ -87,12 +87,13 @@ impl BlockTridiag {
         }
     }
 
-    /// `sum_j |K_ij| |x_j|` for one row `i`.
-    pub fn abs_row_dot(&self, i: usize, x: &[f64]) -> f64 {
+    /// `sum_j |K_ij| m(j)` for one row `i`, with `m(j) >= 0` a magnitude per
+    /// column.
+    pub fn abs_row_dot(&self, i: usize, m: impl Fn(usize) -> f64) -> f64 {
         let (v, r) = (i / 3, i % 3);
         let n = self.n();
-        let row = |m: &Matrix3<f64>, c: usize| -> f64 { (0..3).map(|k| m[(r, k)].abs() * x[3 * c + k].abs()).sum() };
-        let col = |m: &Matrix3<f64>, c: usize| -> f64 { (0..3).map(|k| m[(k, r)].abs() * x[3 * c + k].abs()).sum() };
+        let row = |b: &Matrix3<f64>, c: usize| -> f64 { (0..3).map(|k| b[(r, k)].abs() * m(3 * c + k)).sum() };
+        let col = |b: &Matrix3<f64>, c: usize| -> f64 { (0..3).map(|k| b[(k, r)].abs() * m(3 * c + k)).sum() };
         let mut acc = row(&self.diag[v], v);
         if v > 0 {
             acc += row(&self.lower[v - 1], v - 1);
@@ -151,21 +152,6 @@ impl BlockTridiag {
                     d[(j, j)] += shift * d[(j, j)].abs().max(floor);
                 }
             }
-        }
-    }
-
-    /// The off-diagonal block `K[i][j]` of two neighbouring vertices.
-    pub fn offdiag(&self, i: usize, j: usize) -> Matrix3<f64> {
-        let n = self.n();
-        if i == j + 1 {
-            self.lower[j]
-        } else if j == i + 1 {
-            self.lower[i].transpose()
-        } else if i == n - 1 && j == 0 {
-            self.corner.expect("vertices 0 and n - 1 are neighbours only on a closed curve")
-        } else {
-            debug_assert!(i == 0 && j == n - 1, "vertices {i} and {j} are not neighbours");
-            self.corner.expect("vertices 0 and n - 1 are neighbours only on a closed curve").transpose()
         }
     }
 
@@ -272,20 +258,53 @@ impl Factor {
     /// Factors `k` (reusing this factor's storage) as an exact, possibly
     /// indefinite `L D L^T`.
     pub fn factor(&mut self, k: &BlockTridiag) -> Result<(), SingularBlock> {
-        self.factor_with(k, false)
+        self.factor_with(k, false, None)
+    }
+
+    /// Factors `k` with the masked dofs' rows and columns replaced by those
+    /// of `scale` times the identity (as [`BlockTridiag::apply_dirichlet`]
+    /// would, without touching `k`).
+    pub fn factor_masked(&mut self, k: &BlockTridiag, fixed: &[bool], scale: f64) -> Result<(), SingularBlock> {
+        self.factor_with(k, false, Some((fixed, scale)))
     }
 
     /// Factors `k`, replacing negative pivot eigenvalues by their magnitude
     /// (see [`invert_pivot`]); `negative` still counts the true ones.
     pub fn factor_modified(&mut self, k: &BlockTridiag) -> Result<(), SingularBlock> {
-        self.factor_with(k, true)
+        self.factor_with(k, true, None)
     }
 
-    fn factor_with(&mut self, k: &BlockTridiag, modify: bool) -> Result<(), SingularBlock> {
+    fn factor_with(&mut self, k: &BlockTridiag, modify: bool, mask: Option<(&[bool], f64)>) -> Result<(), SingularBlock> {
         let n = k.n();
         let closed = k.corner.is_some();
         let m = if closed { n - 1 } else { n };
-        let scale = k.max_diag();
+        let scale = match mask {
+            Some((_, s)) => k.max_diag().max(s),
+            None => k.max_diag(),
+        };
+        // Blocks as read through the mask.
+        let fixed3 = |v: usize| -> [bool; 3] {
+            mask.map_or([false; 3], |(f, _)| [f[3 * v], f[3 * v + 1], f[3 * v + 2]])
+        };
+        let off = |b: &Matrix3<f64>, row: usize, col: usize| -> Matrix3<f64> {
+            if mask.is_none() {
+                return *b;
+            }
+            let (fr, fc) = (fixed3(row), fixed3(col));
+            Matrix3::from_fn(|i, j| if fr[i] || fc[j] { 0.0 } else { b[(i, j)] })
+        };
+        let diag = |v: usize| -> Matrix3<f64> {
+            let Some((_, s)) = mask else { return k.diag[v] };
+            let f = fixed3(v);
+            Matrix3::from_fn(|i, j| {
+                if f[i] || f[j] {
+                    if i == j { s } else { 0.0 }
+                } else {
+                    k.diag[v][(i, j)]
+                }
+            })
+        };
+        let lower = |i: usize| off(&k.lower[i], i + 1, i);
         self.closed = closed;
         self.negative = 0;
         self.neg_block = None;
@@ -297,20 +316,20 @@ impl Factor {
         let mut d_border = Matrix3::zeros();
         if closed {
             border_row = vec![Matrix3::zeros(); m];
-            border_row[0] = k.corner.unwrap();
-            border_row[m - 1] += k.lower[m - 1];
-            d_border = k.diag[n - 1];
+            border_row[0] = off(&k.corner.unwrap(), n - 1, 0);
+            border_row[m - 1] += lower(m - 1);
+            d_border = diag(n - 1);
         }
 
-        let mut d = k.diag[0];
+        let mut d = diag(0);
         for i in 0..m {
             let (dinv, neg, vec) = invert_pivot(&d, scale, modify).ok_or(SingularBlock { vertex: i })?;
             self.note_negative(i, neg, vec);
             self.dinv.push(dinv);
+            let b = if i + 1 < n { lower(i) } else { Matrix3::zeros() };
             if i + 1 < m {
-                let b = k.lower[i];
                 let li = b * dinv;
-                d = k.diag[i + 1] - li * b.transpose();
+                d = diag(i + 1) - li * b.transpose();
                 d = 0.5 * (d + d.transpose());
                 self.l.push(li);
             }
@@ -319,7 +338,7 @@ impl Factor {
                 let wi = e * dinv;
                 d_border -= wi * e.transpose();
                 if i + 1 < m {
-                    border_row[i + 1] -= wi * k.lower[i].transpose();
+                    border_row[i + 1] -= wi * b.transpose();
                 }
                 self.w.push(wi);
             }
@@ -402,104 +421,3 @@ impl Factor {
     }
 }
 
-/// `L D L^T` factors of the tangent with one vertex, the anchor, taken out:
-/// what is left of the curve is one path (closed curve) or two (open
-/// curve), each eliminated toward the anchor.
-///
-/// Why: the pivot of a vertex is the stiffness there of the part of the
-/// curve eliminated before it, with everything later held. Eliminated from a
-/// free end, that part dangles (its condensed stiffness is exactly zero, and
-/// stays zero to round-off); eliminated from a clamp, it is held (every
-/// pivot is at least the stiffness of one element). Either way no pivot is
-/// the difference of nearly equal numbers. The plain order of [`Factor`]
-/// instead ends a clamped cantilever on the pivot of its free tip, `3 EI /
-/// L^3`, computed as a difference of numbers of order one: on 100,000 unit
-/// segments it is lost entirely. Constraints away from the anchor are not
-/// eliminated here (a pinned part would be a mechanism, whose round-off
-/// grows along the path) but joined through a small dense system; see the
-/// solver.
-#[derive(Clone, Debug, Default)]
-pub struct AnchoredFactor {
-    anchor: usize,
-    n: usize,
-    /// Vertices in elimination order; the last of each is next to the anchor.
-    paths: Vec<Vec<usize>>,
-    /// Per vertex: `D^-1`, and `L[next][v]` toward the next vertex of its path.
-    dinv: Vec<Matrix3<f64>>,
-    l: Vec<Matrix3<f64>>,
-    /// Negative eigenvalues of the factored matrix (Sylvester).
-    pub negative: usize,
-}
-
-impl AnchoredFactor {
-    pub fn anchor(&self) -> usize {
-        self.anchor
-    }
-
-    /// The vertices next to the anchor (the last of each path).
-    pub fn roots(&self) -> impl Iterator<Item = usize> + '_ {
-        self.paths.iter().filter_map(|p| p.last().copied())
-    }
-
-    /// Factors `k` with the rows and columns of vertex `anchor` removed
-    /// (exact, possibly indefinite).
-    pub fn factor(&mut self, k: &BlockTridiag, anchor: usize) -> Result<(), SingularBlock> {
-        let n = k.n();
-        let closed = k.corner.is_some();
-        if self.n != n || self.anchor != anchor || self.paths.is_empty() {
-            self.paths.clear();
-            if closed {
-                self.paths.push((1..n).map(|s| (anchor + s) % n).collect());
-            } else {
-                if anchor > 0 {
-                    self.paths.push((0..anchor).collect());
-                }
-                if anchor + 1 < n {
-                    self.paths.push((anchor + 1..n).rev().collect());
-                }
-            }
-            self.anchor = anchor;
-            self.n = n;
-            self.dinv = vec![Matrix3::zeros(); n];
-            self.l = vec![Matrix3::zeros(); n];
-        }
-        let scale = k.max_diag();
-        self.negative = 0;
-        for path in &self.paths {
-            let mut d = k.diag[path[0]];
-            for (idx, &v) in path.iter().enumerate() {
-                let (dinv, neg, _) = invert_pivot(&d, scale, false).ok_or(SingularBlock { vertex: v })?;
-                self.negative += neg;
-                self.dinv[v] = dinv;
-                if let Some(&next) = path.get(idx + 1) {
-                    let b = k.offdiag(next, v);
-                    let lv = b * dinv;
-                    d = k.diag[next] - lv * b.transpose();
-                    d = 0.5 * (d + d.transpose());
-                    self.l[v] = lv;
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Solves `K_NN x = b` in place (`N`: every vertex but the anchor, whose
-    /// entries are left as they are).
-    pub fn solve_in_place(&self, x: &mut [f64]) {
-        for path in &self.paths {
-            for w in path.windows(2) {
-                let (v, next) = (w[0], w[1]);
-                let z = v3(x, next) - self.l[v] * v3(x, v);
-                put3(x, next, z);
-            }
-            for &v in path {
-                put3(x, v, self.dinv[v] * v3(x, v));
-            }
-            for w in path.windows(2).rev() {
-                let (v, next) = (w[0], w[1]);
-                let z = v3(x, v) - self.l[v].transpose() * v3(x, next);
-                put3(x, v, z);
-            }
-        }
-    }
-}

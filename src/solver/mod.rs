@@ -27,12 +27,13 @@
 //! free rigid motion have no equilibrium, and are refused.
 
 pub mod blocks;
+pub mod chain;
 pub mod element;
 
 use std::fmt;
 
 use crate::model::{Constraints, Curve, Load, Material, ModelError, ModelKind, Problem, State, load_vector};
-use blocks::{AnchoredFactor, BlockTridiag, Factor};
+use blocks::{BlockTridiag, Factor};
 use element::ElementRest;
 
 /// Tuning of the solver; the defaults suit interactive editing.
@@ -163,10 +164,9 @@ pub struct Solver {
     cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     k: BlockTridiag,
     factor: Factor,
-    /// The factor of the accurate solve (see [`Solver::anchored_step`]).
-    anchored: AnchoredFactor,
-    /// The vertex that factor leaves out: the most constrained one.
-    anchor: usize,
+    /// The tangent in chain coordinates ([`chain`]), its working copy and factor.
+    krel: BlockTridiag,
+    chain: chain::ChainSolve,
     grad: Vec<f64>,
     gabs: Vec<f64>,
     /// Whether `k` holds the tangent assembled at the latest configuration
@@ -221,9 +221,9 @@ impl Solver {
             options: SolverOptions::default(),
             cancel: None,
             k: BlockTridiag::zeros(n, curve.is_closed()),
+            krel: BlockTridiag::zeros(n, curve.is_closed()),
+            chain: chain::ChainSolve::default(),
             factor: Factor::default(),
-            anchored: AnchoredFactor::default(),
-            anchor: 0,
             grad: vec![0.0; 3 * n],
             gabs: vec![0.0; 3 * n],
             k_fresh: false,
@@ -344,6 +344,7 @@ impl Solver {
         self.gabs.iter_mut().for_each(|g| *g = 0.0);
         if hessian {
             self.k.fill_zero();
+            self.krel.fill_zero();
         }
         self.k_fresh = hessian;
         let closed = self.k.corner.is_some();
@@ -358,23 +359,27 @@ impl Solver {
             let mid = open / 2;
             let (d1, d2) = self.k.diag.split_at_mut(mid);
             let (l1, l2) = self.k.lower.split_at_mut(mid);
+            let (c1, c2) = self.krel.diag.split_at_mut(mid);
+            let (m1, m2) = self.krel.lower.split_at_mut(mid);
             let (g1, g2) = self.grad.split_at_mut(3 * mid);
             let (a1, a2) = self.gabs.split_at_mut(3 * mid);
             let (e1, e2) = self.elements[..open].split_at(mid);
             let (r1, r2) = self.rest_local[..open].split_at(mid);
             let (first, second) = std::thread::scope(|scope| {
-                let h = scope.spawn(|| assemble_run(&ctx, e2, r2, mid, d2, l2, g2, a2));
-                let first = assemble_run(&ctx, e1, r1, 0, d1, l1, g1, a1);
+                let h = scope.spawn(|| assemble_run(&ctx, e2, r2, mid, Blocks { diag: d2, lower: l2, cdiag: c2, clower: m2 }, g2, a2));
+                let first = assemble_run(&ctx, e1, r1, 0, Blocks { diag: d1, lower: l1, cdiag: c1, clower: m1 }, g1, a1);
                 (first, h.join().expect("assembly thread"))
             });
             energy = first.energy + second.energy;
             self.k.diag[mid] += first.diag_last;
+            self.krel.diag[mid][(0, 0)] += first.chain_last;
             for k in 0..3 {
                 self.grad[3 * mid + k] += first.grad_last[k];
                 self.gabs[3 * mid + k] += first.gabs_last[k];
             }
         } else {
-            energy = assemble_run(&ctx, &self.elements[..open], &self.rest_local[..open], 0, &mut self.k.diag, &mut self.k.lower, &mut self.grad, &mut self.gabs).energy;
+            let blocks = Blocks { diag: &mut self.k.diag, lower: &mut self.k.lower, cdiag: &mut self.krel.diag, clower: &mut self.krel.lower };
+            energy = assemble_run(&ctx, &self.elements[..open], &self.rest_local[..open], 0, blocks, &mut self.grad, &mut self.gabs).energy;
         }
         if closed {
             let (a, b) = self.pairs[open];
@@ -390,6 +395,7 @@ impl Solver {
             }
             if hessian {
                 self.k.add_element(a, b, &ev.hess);
+                chain::add_closing_element(&mut self.krel, a, b, &ev.hess);
             }
         }
         if hessian {
@@ -414,7 +420,6 @@ impl Solver {
     /// Residual `grad - f` on free dofs into `r` (zero on fixed ones) after
     /// an assembly, with the convergence test.
     fn residual(&self, energy: f64, q: &[f64], f: &[f64], fixed: &[bool], r: &mut [f64]) -> Residual {
-        let atol = 16.0 * f64::EPSILON * self.force_scale;
         let tol = self.options.tolerance;
         let mut max_abs: f64 = 0.0;
         let mut converged = true;
@@ -428,23 +433,45 @@ impl Solver {
             let a = r[i].abs();
             max_abs = max_abs.max(a);
             let scale = self.gabs[i] + f[i].abs();
-            let bound = tol * scale + atol;
-            if a <= bound {
+            if a <= tol * scale || !near {
+                // within the tolerance, or both verdicts already fallen
+                if a > tol * scale {
+                    converged = false;
+                }
                 continue;
             }
-            // Past the tolerance, allow the floor of the forces that a
-            // round-off change of the stored unknowns causes,
-            // sum_j |K_ij| |q_j| eps: no residual can be pushed below it.
-            let floor = if self.k_fresh { f64::EPSILON * self.k.abs_row_dot(i, q) } else { 0.0 };
-            if a > bound + 8.0 * floor {
+            let floor = self.round_off_floor(i, q);
+            if a > tol * scale + 8.0 * floor {
                 converged = false;
-                if a > 1e-7 * scale + 1e-13 * self.force_scale + 64.0 * floor {
+                if a > 1e-7 * scale + 64.0 * floor {
                     near = false;
                 }
             }
         }
         let potential = energy - q.iter().zip(f).map(|(a, b)| a * b).sum::<f64>();
         Residual { potential, max_abs, converged, near }
+    }
+
+    /// The force on dof `i` that rounding causes, below which no residual
+    /// can be pushed: `16 eps` times the largest element force scale (an
+    /// unstressed element's forces round at `eps EA`), plus, with a fresh
+    /// tangent, `eps sum_j |K_ij| m_j`, `m_j` the magnitude each element
+    /// reads dof `j` at (its chord components and displacements, as
+    /// elements see positions only through chords rebuilt from
+    /// displacements, or the rotation).
+    fn round_off_floor(&self, i: usize, u: &[f64]) -> f64 {
+        let atol = 16.0 * f64::EPSILON * self.force_scale;
+        if !self.k_fresh {
+            return atol;
+        }
+        let v = i / 3;
+        let at = |j: usize| self.rest_q[j] + u[j];
+        let m = |j: usize| -> f64 {
+            let c = j % 3;
+            // a chord c0 + (u_b - u_a) rounds at eps (|c0| + |u_a| + |u_b|)
+            if c == 2 { at(j).abs() } else { (at(j) - at(3 * v + c)).abs() + u[j].abs() }
+        };
+        atol + f64::EPSILON * self.k.abs_row_dot(i, m)
     }
 
     /// Solves `problem` from its rest state with zero initial loads.
@@ -481,9 +508,6 @@ impl Solver {
         }
         let user_fixed = fixed.clone();
         self.hold_free_rigid_modes(from, step.constraints, &mut fixed, &f1)?;
-        // The most constrained vertex (the first of equals) anchors the
-        // accurate solve.
-        self.anchor = (0..n).max_by_key(|&v| ((0..3).filter(|&j| fixed[3 * v + j]).count(), std::cmp::Reverse(v))).unwrap_or(0);
         let mut report = Report {
             converged: false,
             iterations: 0,
@@ -560,7 +584,9 @@ impl Solver {
         let mut rows = 0usize;
         for (i, &fx) in fixed.iter().enumerate() {
             if fx {
-                let m = nalgebra::Vector3::from(mode(i));
+                // Unit rows: a held rotation (row 1 / size) counts as much
+                // as a held position, however long the curve.
+                let m = nalgebra::Vector3::from(mode(i)).normalize();
                 ctc += m * m.transpose();
                 rows += 1;
             }
@@ -733,18 +759,17 @@ impl Solver {
         self.k.mul_vec(&dc, &mut kdc);
         let mut rhs: Vec<f64> = (0..n3).map(|i| if fixed[i] { 0.0 } else { -(r[i] + kdc[i]) }).collect();
         let mut accurate = vec![0.0; n3];
-        let anch = self.anchored_step(&r, Some(&dc), fixed, &mut accurate);
-        let anchored = anch == Some(0);
-        let factored = anchored || {
+        let chained = self.chain.step(&self.krel, &r, Some(&dc), fixed, &mut accurate) == Some(0);
+        let factored = chained || {
             let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
             self.k.apply_dirichlet(fixed, scale);
             self.k_fresh = false;
             self.factor.factor_modified(&self.k).is_ok()
         };
         if factored {
-            let stable = anchored || self.factor.is_positive_definite();
+            let stable = chained || self.factor.is_positive_definite();
             report.iterations += 1;
-            if anchored {
+            if chained {
                 rhs = accurate;
             } else {
                 self.factor.solve_in_place(&mut rhs);
@@ -767,156 +792,6 @@ impl Solver {
         }
         self.newton(trial, fixed, f, report)?;
         Ok(self.model == ModelKind::Linear || self.max_relative_rotation_change(q, trial) <= 1.5)
-    }
-
-    /// The Newton step `dq` of the residual `r` (zero on fixed dofs) with
-    /// prescribed increments `g` on the fixed dofs (zero if `None`), solved
-    /// accurately on long curves: the tangent `self.k` (unconstrained) is
-    /// factored without the anchor vertex ([`AnchoredFactor`]), and the
-    /// anchor's free dofs and the other constraints are joined through a
-    /// small dense system for them and the constraint forces (Lagrange
-    /// multipliers), the bordered system
-    ///
-    /// ```text
-    /// [ K_NN  K_NR  -P ] [dq_N]   [-r_N - K_NF g_F]
-    /// [ K_RN  K_RR   0 ] [dq_R] = [-r_R - K_RF g_F]
-    /// [ -P^T   0     0 ] [ l  ]   [      -g_C     ]
-    /// ```
-    ///
-    /// (`N` all vertices but the anchor, `R` the anchor's free dofs, `C` the
-    /// fixed dofs off the anchor, `P` their columns of the identity). By
-    /// Haynsworth's inertia additivity the tangent on the free dofs has
-    /// `neg(K_NN) + neg(T) - |C|` negative eigenvalues (`T` the Schur
-    /// complement of `K_NN`): returns that count, filling `dq` only when it
-    /// is zero. `None`: not applicable (too many constraints, or a singular
-    /// factor); the caller falls back to the plain elimination.
-    fn anchored_step(&mut self, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64]) -> Option<usize> {
-        let n = self.n;
-        let n3 = 3 * n;
-        let a = self.anchor;
-        let closed = self.k.corner.is_some();
-        let cons: Vec<usize> = (0..n3).filter(|&i| fixed[i] && i / 3 != a).collect();
-        if cons.len() > MAX_JOINED || n < 3 {
-            return None;
-        }
-        let free_e: Vec<usize> = (0..3).filter(|&j| !fixed[3 * a + j]).collect();
-        let g_at = |i: usize| g.map_or(0.0, |g| if fixed[i] { g[i] } else { 0.0 });
-        let g_e = nalgebra::Vector3::new(g_at(3 * a), g_at(3 * a + 1), g_at(3 * a + 2));
-        self.anchored.factor(&self.k, a).ok()?;
-        let neighbours: Vec<usize> = if closed {
-            vec![(a + n - 1) % n, (a + 1) % n]
-        } else {
-            [a.checked_sub(1), (a + 1 < n).then_some(a + 1)].into_iter().flatten().collect()
-        };
-        // y0 = K_NN^-1 (-r_N), Y = K_NN^-1 K_NE (only if the anchor moves or
-        // has free dofs), Z = K_NN^-1 P.
-        let mut y0: Vec<f64> = (0..n3).map(|i| if i / 3 == a { 0.0 } else { -r[i] }).collect();
-        self.anchored.solve_in_place(&mut y0);
-        let need_y = !free_e.is_empty() || g_e != nalgebra::Vector3::zeros();
-        let mut ycols: Vec<Vec<f64>> = Vec::new();
-        if need_y {
-            for e in 0..3 {
-                let mut col = vec![0.0; n3];
-                for &nb in &neighbours {
-                    let b = self.k.offdiag(nb, a);
-                    for k in 0..3 {
-                        col[3 * nb + k] += b[(k, e)];
-                    }
-                }
-                self.anchored.solve_in_place(&mut col);
-                ycols.push(col);
-            }
-        }
-        let mut zcols: Vec<Vec<f64>> = Vec::with_capacity(cons.len());
-        for &c in &cons {
-            let mut col = vec![0.0; n3];
-            col[c] = 1.0;
-            self.anchored.solve_in_place(&mut col);
-            zcols.push(col);
-        }
-        // Schur complement S = K_EE - K_EN Y, and K_EN y0.
-        let mut s = self.k.diag[a];
-        let mut ken_y0 = nalgebra::Vector3::zeros();
-        for &nb in &neighbours {
-            let b = self.k.offdiag(a, nb);
-            ken_y0 += b * blocks::v3(&y0, nb);
-            if need_y {
-                let y = nalgebra::Matrix3::from_fn(|k, e| ycols[e][3 * nb + k]);
-                s -= b * y;
-            }
-        }
-        let m_at = |ci: usize, e: usize| if need_y { ycols[e][cons[ci]] } else { 0.0 };
-        // T [dq_R; l] = rhs, T = [[S_RR, M_R^T], [M_R, -G]].
-        let (nr, nc) = (free_e.len(), cons.len());
-        let size = nr + nc;
-        let mut t = nalgebra::DMatrix::<f64>::zeros(size, size);
-        let mut rhs = nalgebra::DVector::<f64>::zeros(size);
-        for (x, &j) in free_e.iter().enumerate() {
-            for (y, &k) in free_e.iter().enumerate() {
-                t[(x, y)] = s[(j, k)];
-            }
-            rhs[x] = -r[3 * a + j] - ken_y0[j] - (s.row(j) * g_e)[0];
-        }
-        for ci in 0..nc {
-            for (x, &j) in free_e.iter().enumerate() {
-                t[(nr + ci, x)] = m_at(ci, j);
-                t[(x, nr + ci)] = m_at(ci, j);
-            }
-            for cj in 0..nc {
-                t[(nr + ci, nr + cj)] = -zcols[cj][cons[ci]];
-            }
-            let mg: f64 = (0..3).map(|e| m_at(ci, e) * g_e[e]).sum();
-            rhs[nr + ci] = y0[cons[ci]] - g_at(cons[ci]) - mg;
-        }
-        // Inertia and solve on the diagonally scaled system (a congruence:
-        // same inertia), whose entries are of order one.
-        let d: Vec<f64> = (0..size).map(|i| if t[(i, i)] != 0.0 { 1.0 / t[(i, i)].abs().sqrt() } else { 1.0 }).collect();
-        let ts = nalgebra::DMatrix::from_fn(size, size, |i, j| d[i] * t[(i, j)] * d[j]);
-        let eig = (size > 0).then(|| ts.symmetric_eigen());
-        let mut neg_t = 0;
-        let mut u = nalgebra::DVector::<f64>::zeros(size);
-        if let Some(eig) = &eig {
-            let top = eig.eigenvalues.iter().fold(0.0f64, |m, l| m.max(l.abs()));
-            if !top.is_finite() || eig.eigenvalues.iter().any(|l| l.abs() <= 1e-13 * top) {
-                return None;
-            }
-            neg_t = eig.eigenvalues.iter().filter(|&&l| l < 0.0).count();
-            let rs = nalgebra::DVector::from_fn(size, |i, _| d[i] * rhs[i]);
-            let w = eig.eigenvectors.transpose() * rs;
-            let w = nalgebra::DVector::from_fn(size, |i, _| w[i] / eig.eigenvalues[i]);
-            u = &eig.eigenvectors * w;
-        }
-        let negative = (self.anchored.negative + neg_t).checked_sub(nc)?;
-        if negative > 0 {
-            return Some(negative);
-        }
-        let mut dq_e = g_e;
-        for (x, &j) in free_e.iter().enumerate() {
-            dq_e[j] = d[x] * u[x];
-        }
-        for i in 0..n3 {
-            if i / 3 == a {
-                continue;
-            }
-            let mut v = y0[i];
-            if need_y {
-                v -= (0..3).map(|e| ycols[e][i] * dq_e[e]).sum::<f64>();
-            }
-            for ci in 0..nc {
-                v += zcols[ci][i] * d[nr + ci] * u[nr + ci];
-            }
-            dq[i] = v;
-        }
-        for e in 0..3 {
-            dq[3 * a + e] = dq_e[e];
-        }
-        for &c in &cons {
-            dq[c] = g_at(c);
-        }
-        if dq.iter().any(|v| !v.is_finite()) {
-            return None;
-        }
-        Some(0)
     }
 
     /// Largest change of an element's relative rotation between two states:
@@ -999,10 +874,9 @@ impl Solver {
             // The accurate solve when the constrained tangent is positive
             // definite; else the plain elimination with modified pivots,
             // which also gives directions of negative curvature.
-            let anch = self.anchored_step(&r, None, fixed, &mut step);
-            let anchored = anch == Some(0);
+            let chained = self.chain.step(&self.krel, &r, None, fixed, &mut step) == Some(0);
             let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
-            let ok = anchored || {
+            let ok = chained || {
                 self.k.apply_dirichlet(fixed, scale);
                 self.k_fresh = false;
                 let ok = self.factor.factor_modified(&self.k).is_ok();
@@ -1036,7 +910,7 @@ impl Solver {
                 }
             }
             let exact = ok && negative_dir.is_none();
-            if !ok && !anchored {
+            if !ok && !chained {
                 // Singular pivots: shift the diagonal until it factors.
                 let mut shift = 1e-8;
                 loop {
@@ -1051,13 +925,13 @@ impl Solver {
                     shift *= 10.0;
                 }
             }
-            if !anchored {
+            if !chained {
                 for i in 0..n3 {
                     step[i] = -r[i];
                 }
                 self.factor.solve_in_place(&mut step);
             }
-            if exact && !anchored {
+            if exact && !chained {
                 // One step of iterative refinement against the tangent itself.
                 self.k.mul_vec(&step, &mut work);
                 for i in 0..n3 {
@@ -1342,10 +1216,6 @@ impl Solver {
     }
 }
 
-/// Constraints off the anchor joined through the dense system of
-/// [`Solver::anchored_step`] at most; past this, the plain elimination.
-const MAX_JOINED: usize = 48;
-
 /// Curves with at least this many open elements are assembled on two threads.
 const PARALLEL_ELEMENTS: usize = 4096;
 
@@ -1356,10 +1226,20 @@ struct RunContext<'a> {
     hessian: bool,
 }
 
+/// The slices of the tangents an assembly run writes: absolute
+/// coordinates, and chain coordinates ([`chain`]).
+struct Blocks<'a> {
+    diag: &'a mut [nalgebra::Matrix3<f64>],
+    lower: &'a mut [nalgebra::Matrix3<f64>],
+    cdiag: &'a mut [nalgebra::Matrix3<f64>],
+    clower: &'a mut [nalgebra::Matrix3<f64>],
+}
+
 /// What an assembly run adds to the vertex just past its slices.
 struct RunPartial {
     energy: f64,
     diag_last: nalgebra::Matrix3<f64>,
+    chain_last: f64,
     grad_last: [f64; 3],
     gabs_last: [f64; 3],
 }
@@ -1372,13 +1252,18 @@ fn assemble_run(
     elements: &[ElementRest],
     rest_local: &[[f64; 6]],
     first: usize,
-    diag: &mut [nalgebra::Matrix3<f64>],
-    lower: &mut [nalgebra::Matrix3<f64>],
+    blocks: Blocks<'_>,
     grad: &mut [f64],
     gabs: &mut [f64],
 ) -> RunPartial {
-    let mut out =
-        RunPartial { energy: 0.0, diag_last: nalgebra::Matrix3::zeros(), grad_last: [0.0; 3], gabs_last: [0.0; 3] };
+    let Blocks { diag, lower, cdiag, clower } = blocks;
+    let mut out = RunPartial {
+        energy: 0.0,
+        diag_last: nalgebra::Matrix3::zeros(),
+        chain_last: 0.0,
+        grad_last: [0.0; 3],
+        gabs_last: [0.0; 3],
+    };
     for (la, (e, q0)) in elements.iter().zip(rest_local).enumerate() {
         let (a, b) = (first + la, first + la + 1);
         let ev = element::evaluate(ctx.model, e, &local_q(q0, ctx.q, a, b), q0);
@@ -1399,10 +1284,16 @@ fn assemble_run(
         if ctx.hessian {
             diag[la] += ev.hess.fixed_view::<3, 3>(0, 0);
             lower[la] += ev.hess.fixed_view::<3, 3>(3, 0);
+            cdiag[la] += ev.hess.fixed_view::<3, 3>(2, 2);
+            for k in 0..3 {
+                clower[la][(0, k)] += ev.hess[(5, 2 + k)];
+            }
             if inside {
                 diag[lb] += ev.hess.fixed_view::<3, 3>(3, 3);
+                cdiag[lb][(0, 0)] += ev.hess[(5, 5)];
             } else {
                 out.diag_last += ev.hess.fixed_view::<3, 3>(3, 3);
+                out.chain_last += ev.hess[(5, 5)];
             }
         }
     }

@@ -1,0 +1,334 @@
+//! The Newton system in chain coordinates: the accurate solve of long curves.
+//!
+//! In absolute coordinates `(x, y, theta)` per vertex, the tangent of a long
+//! chain is hopeless to factor accurately: a vertex's lateral stiffness acts
+//! on every rotation beyond it with a lever arm, so the round-off of any
+//! elimination grows like `eps (L / l)^3` (L the curve's length, l a
+//! segment's). At 100,000 unit segments that is of order one: the pivots are
+//! wrong in their first digit, whatever the order of elimination.
+//!
+//! Chain coordinates remove the lever arms. The unknowns are, per vertex `v`,
+//! its rotation `theta_v` and the chord `d_v = x_{v+1} - x_v` of the element
+//! that leaves it, plus the position of vertex 0 (the base); then
+//! `x_k = x_0 + sum_{e<k} d_e`. An element's energy depends only on its chord
+//! and end rotations, so the tangent in these coordinates is again
+//! block-tridiagonal in `(theta_v, d_v)` blocks, assembled straight from the
+//! element Hessians (never from the absolute tangent), and its rigid rotation
+//! is `theta += 1, d_e += J d_e`: bounded entries, no growth. Eliminated
+//! from one end, every pivot is the stiffness of a few elements.
+//!
+//! Rotations prescribed in the curve (`theta` fixed) are eliminated as they
+//! are. Prescribed positions become dense constraint rows (`x_0 + sum_{e<k}
+//! d_e = x_k`) joined by Lagrange multipliers, with the base and, where no
+//! rotation is held, one released rotation (`theta_0`, held in the factor
+//! and freed again), through a small dense system: the bordered system
+//!
+//! ```text
+//! [ K_NN  K_NR  -C_N^T ] [dz_N]   [ b_N ]
+//! [ K_RN  K_RR  -C_R^T ] [dz_R] = [ b_R ]
+//! [ -C_N  -C_R     0   ] [ l  ]   [ -g  ]
+//! ```
+//!
+//! whose Schur complement `T` of `K_NN` is at most a few dozen rows. By
+//! Haynsworth's inertia additivity the tangent on the free dofs has
+//! `neg(K_NN) + neg(T) - |C|` negative eigenvalues, which tells a stable
+//! equilibrium from a saddle as the plain factorisation does. A closed curve
+//! adds the two closure rows `sum_e d_e = 0` and releases `theta_0`, which
+//! also opens its cycle.
+
+use nalgebra::{DMatrix, DVector, SMatrix};
+
+use super::blocks::{BlockTridiag, Factor};
+
+/// Constraint rows joined through the dense system at most; past this the
+/// caller falls back to the plain elimination.
+pub const MAX_ROWS: usize = 48;
+
+/// Adds the closing element of a closed curve (from vertex `a = n - 1` to
+/// `b = 0`) to the chain tangent.
+pub(crate) fn add_closing_element(krel: &mut BlockTridiag, a: usize, b: usize, h: &SMatrix<f64, 6, 6>) {
+    krel.diag[a] += h.fixed_view::<3, 3>(2, 2);
+    krel.diag[b][(0, 0)] += h[(5, 5)];
+    let c = krel.corner.as_mut().expect("a closing element on a closed curve");
+    for i in 0..3 {
+        c[(i, 0)] += h[(2 + i, 5)];
+    }
+}
+
+/// A prescribed position (or a closure condition) as a constraint row.
+struct Row {
+    /// Component: 0 for x, 1 for y.
+    comp: usize,
+    /// The row covers the chords `d_e`, `e < upto`.
+    upto: usize,
+    /// Whether the base appears in it (every row but the closure's).
+    base: bool,
+    /// Prescribed increment.
+    g: f64,
+}
+
+/// Working storage of the chain solve.
+#[derive(Clone, Debug, Default)]
+pub struct ChainSolve {
+    factor: Factor,
+}
+
+impl ChainSolve {
+    /// The Newton step `dq` (absolute coordinates) for the residual `r`
+    /// (zero on fixed dofs) with prescribed increments `g` on the fixed dofs
+    /// (zero if `None`), from the chain tangent `krel`. Returns the number of
+    /// negative eigenvalues of the tangent on the free dofs, filling `dq`
+    /// only when it is zero; `None` when this solve does not apply (too many
+    /// constraint rows, a singular factor or border), so that the caller
+    /// falls back to the plain elimination.
+    pub fn step(&mut self, krel: &BlockTridiag, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64]) -> Option<usize> {
+        let n = krel.n();
+        let closed = krel.corner.is_some();
+        let n3 = 3 * n;
+        let g_at = |i: usize| g.map_or(0.0, |g| if fixed[i] { g[i] } else { 0.0 });
+
+        // Constraint rows: prescribed positions, and closure.
+        let mut rows: Vec<Row> = Vec::new();
+        for k in 0..n {
+            for comp in 0..2 {
+                let i = 3 * k + comp;
+                if fixed[i] {
+                    rows.push(Row { comp, upto: k, base: true, g: g_at(i) });
+                }
+            }
+        }
+        if closed {
+            rows.extend((0..2).map(|comp| Row { comp, upto: n, base: false, g: 0.0 }));
+        }
+        if rows.len() > MAX_ROWS {
+            return None;
+        }
+
+        // Fixed chain dofs: prescribed rotations, the missing chord of an
+        // open curve's last vertex, and the released rotation.
+        let mut zfixed = vec![false; n3];
+        let mut gz = vec![0.0; n3];
+        for v in 0..n {
+            if fixed[3 * v + 2] {
+                zfixed[3 * v] = true;
+                gz[3 * v] = g_at(3 * v + 2);
+            }
+        }
+        if !closed {
+            zfixed[3 * (n - 1) + 1] = true;
+            zfixed[3 * (n - 1) + 2] = true;
+        }
+        let any_rotation_held = (0..n).any(|v| fixed[3 * v + 2]);
+        let released = (!fixed[2] && (closed || !any_rotation_held)).then_some(0usize);
+        if let Some(z) = released {
+            zfixed[z] = true;
+        }
+
+        // Right-hand side -(T^T r): rotations' residual as it is; a chord's,
+        // the forces on every vertex past it; the base's, all of them.
+        let mut b0 = vec![0.0; n3];
+        let mut suffix = [0.0f64; 2];
+        for v in (0..n).rev() {
+            b0[3 * v] = -r[3 * v + 2];
+            if v + 1 < n {
+                b0[3 * v + 1] = -suffix[0];
+                b0[3 * v + 2] = -suffix[1];
+            }
+            suffix[0] += r[3 * v];
+            suffix[1] += r[3 * v + 1];
+        }
+        let b_base = [-suffix[0], -suffix[1]];
+        // The released rotation's column of the tangent (off its own row).
+        let mut kcol = vec![0.0; n3];
+        let mut k_released = 0.0;
+        if let Some(z) = released {
+            let mut e = vec![0.0; n3];
+            e[z] = 1.0;
+            krel.mul_vec(&e, &mut kcol);
+            k_released = kcol[z];
+            for i in 0..n3 {
+                if zfixed[i] {
+                    kcol[i] = 0.0;
+                }
+            }
+        }
+
+        // Factor K_NN.
+        let scale = krel.max_diag().max(f64::MIN_POSITIVE);
+        self.factor.factor_masked(krel, &zfixed, scale).ok()?;
+        let factor = &self.factor;
+        let solve = |mut x: Vec<f64>| -> Vec<f64> {
+            for i in 0..n3 {
+                if zfixed[i] {
+                    x[i] = 0.0;
+                }
+            }
+            factor.solve_in_place(&mut x);
+            x
+        };
+        let ycol = released.map(|_| solve(kcol.clone()));
+        // C_N row of a constraint: ones on its chords' component.
+        let row_dot = |row: &Row, x: &[f64]| -> f64 { (0..row.upto.min(n)).map(|e| x[3 * e + 1 + row.comp]).sum() };
+        let zcols: Vec<Option<Vec<f64>>> = rows
+            .iter()
+            .map(|row| {
+                (row.upto > 0).then(|| {
+                    let mut c = vec![0.0; n3];
+                    for e in 0..row.upto.min(n) {
+                        c[3 * e + 1 + row.comp] = 1.0;
+                    }
+                    solve(c)
+                })
+            })
+            .collect();
+
+        // The dense system: unknowns [base x, base y, released?, multipliers].
+        let nr = 2 + usize::from(released.is_some());
+        let nc = rows.len();
+        let size = nr + nc;
+        let mut t = DMatrix::<f64>::zeros(size, size);
+        if let Some(y) = &ycol {
+            t[(2, 2)] = k_released - kcol.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+        }
+        for (c, row) in rows.iter().enumerate() {
+            let ic = nr + c;
+            if row.base {
+                t[(ic, row.comp)] = -1.0;
+                t[(row.comp, ic)] = -1.0;
+            }
+            if let Some(y) = &ycol {
+                let v = row_dot(row, y);
+                t[(ic, 2)] = v;
+                t[(2, ic)] = v;
+            }
+            for (c2, z) in zcols.iter().enumerate() {
+                if let Some(z) = z {
+                    t[(ic, nr + c2)] = -row_dot(row, z);
+                }
+            }
+        }
+        // Symmetrise the compliance block (its two halves are computed apart).
+        for i in nr..size {
+            for j in nr..i {
+                let m = 0.5 * (t[(i, j)] + t[(j, i)]);
+                t[(i, j)] = m;
+                t[(j, i)] = m;
+            }
+        }
+        // Inertia and solve on the diagonally scaled system (a congruence).
+        let d: Vec<f64> = (0..size).map(|i| if t[(i, i)] != 0.0 { 1.0 / t[(i, i)].abs().sqrt() } else { 1.0 }).collect();
+        let ts = DMatrix::from_fn(size, size, |i, j| d[i] * t[(i, j)] * d[j]);
+        let eig = ts.symmetric_eigen();
+        let top = eig.eigenvalues.iter().fold(0.0f64, |m, l| m.max(l.abs()));
+        if !top.is_finite() || eig.eigenvalues.iter().any(|l| l.abs() <= 1e-13 * top) {
+            return None;
+        }
+        let neg_t = eig.eigenvalues.iter().filter(|&&l| l < 0.0).count();
+        let negative = (self.factor.negative + neg_t).checked_sub(nc)?;
+        if negative > 0 {
+            return Some(negative);
+        }
+
+        // One solve of the bordered system for right-hand sides `b` (chain
+        // dofs: the free ones and the released one), `bb` (base) and `gr`
+        // (constraint rows); the fixed chain dofs are zero in `dz`.
+        // Also returns how much of y0 cancelled (max |y0| / max |dz|).
+        let bordered = |b: &[f64], bb: [f64; 2], gr: &[f64]| -> (Vec<f64>, Vec<f64>, f64) {
+            let y0 = solve(b.to_vec());
+            let y0_max = y0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let mut rhs = DVector::<f64>::zeros(size);
+            rhs[0] = bb[0];
+            rhs[1] = bb[1];
+            if let Some(z) = released {
+                rhs[2] = b[z] - kcol.iter().zip(&y0).map(|(a, b)| a * b).sum::<f64>();
+            }
+            for (c, row) in rows.iter().enumerate() {
+                rhs[nr + c] = -gr[c] + row_dot(row, &y0);
+            }
+            let rs = DVector::from_fn(size, |i, _| d[i] * rhs[i]);
+            let w = eig.eigenvectors.transpose() * rs;
+            let w = DVector::from_fn(size, |i, _| w[i] / eig.eigenvalues[i]);
+            let u = &eig.eigenvectors * w;
+            let u: Vec<f64> = (0..size).map(|i| d[i] * u[i]).collect();
+            // dz_N = y0 - Y dz_R + Z l
+            let mut dz = y0;
+            if let (Some(z), Some(y)) = (released, &ycol) {
+                for i in 0..n3 {
+                    dz[i] -= y[i] * u[2];
+                }
+                dz[z] = u[2];
+            }
+            for (c, z) in zcols.iter().enumerate() {
+                if let Some(z) = z {
+                    let l = u[nr + c];
+                    dz.iter_mut().zip(z).for_each(|(a, b)| *a += b * l);
+                }
+            }
+            let dz_max = dz.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            (dz, u, if y0_max == 0.0 { 0.0 } else { y0_max / dz_max.max(f64::MIN_POSITIVE) })
+        };
+        // Residual of the bordered system at (dz, u): the Schur complement
+        // forms dz as a sum of large responses that nearly cancel on a long
+        // soft curve (the free response y0 to the residual, less that to the
+        // constraint forces), so when they do, one step of iterative
+        // refinement follows: at 100,000 unit segments it takes the
+        // linearised residual from 1e-11 to 1e-16.
+        let residual = |dz: &[f64], u: &[f64], b: &[f64], bb: [f64; 2], gr: &[f64]| -> (Vec<f64>, [f64; 2], Vec<f64>) {
+            let mut kd = vec![0.0; n3];
+            krel.mul_vec(dz, &mut kd);
+            let mut rho: Vec<f64> = (0..n3).map(|i| b[i] - kd[i]).collect();
+            let mut rb = bb;
+            let mut rg = vec![0.0; nc];
+            for (c, row) in rows.iter().enumerate() {
+                let l = u[nr + c];
+                for e in 0..row.upto.min(n) {
+                    rho[3 * e + 1 + row.comp] += l;
+                }
+                let base = if row.base { u[row.comp] } else { 0.0 };
+                if row.base {
+                    rb[row.comp] += l;
+                }
+                rg[c] = gr[c] - row_dot(row, dz) - base;
+            }
+            (rho, rb, rg)
+        };
+        // The prescribed rotations move the right-hand side by -K_zF g_F.
+        let mut b = b0.clone();
+        if gz.iter().any(|&v| v != 0.0) {
+            let mut kg = vec![0.0; n3];
+            krel.mul_vec(&gz, &mut kg);
+            b.iter_mut().zip(&kg).for_each(|(b, k)| *b -= k);
+        }
+        let gr: Vec<f64> = rows.iter().map(|row| row.g).collect();
+        let (mut dz, mut u, cancelled) = bordered(&b, b_base, &gr);
+        for v in 0..n {
+            if fixed[3 * v + 2] {
+                dz[3 * v] = gz[3 * v];
+            }
+        }
+        if cancelled > 1e3 {
+            let (rho, rb, rg) = residual(&dz, &u, &b0, b_base, &gr);
+            let (cz, cu, _) = bordered(&rho, rb, &rg);
+            for i in 0..n3 {
+                if !zfixed[i] || Some(i) == released {
+                    dz[i] += cz[i];
+                }
+            }
+            u.iter_mut().zip(&cu).for_each(|(a, b)| *a += b);
+        }
+        let (mut x, mut y) = (u[0], u[1]);
+        for v in 0..n {
+            dq[3 * v] = x;
+            dq[3 * v + 1] = y;
+            dq[3 * v + 2] = dz[3 * v];
+            x += dz[3 * v + 1];
+            y += dz[3 * v + 2];
+        }
+        for i in 0..n3 {
+            if fixed[i] {
+                dq[i] = g_at(i);
+            }
+        }
+        dq.iter().all(|v| v.is_finite()).then_some(0)
+    }
+}
