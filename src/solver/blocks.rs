@@ -371,27 +371,48 @@ impl Factor {
 
     /// Solves `K x = b` in place.
     pub fn solve_in_place(&self, x: &mut [f64]) {
+        self.solve_many(&mut [x]);
+    }
+
+    /// Solves `K x = b` in place for several right-hand sides at once: two
+    /// passes over the factor (forward with the diagonal, then back), each
+    /// block read once for all of them.
+    pub fn solve_many(&self, xs: &mut [&mut [f64]]) {
         let n = self.n();
         let m = if self.closed { n - 1 } else { n };
-        // forward: L z = b
-        for i in 0..m.saturating_sub(1) {
-            let zi = v3(x, i);
-            let zn = v3(x, i + 1) - self.l[i] * zi;
-            put3(x, i + 1, zn);
+        let mut zb: Vec<Vector3<f64>> = if self.closed { xs.iter().map(|x| v3(x, n - 1)).collect() } else { Vec::new() };
+        // forward, L z = b, and y = D^-1 z as each z_i is final
+        for i in 0..m {
+            for (c, x) in xs.iter_mut().enumerate() {
+                let zi = v3(x, i);
+                if i + 1 < m {
+                    let zn = v3(x, i + 1) - self.l[i] * zi;
+                    put3(x, i + 1, zn);
+                }
+                if self.closed {
+                    zb[c] -= self.w[i] * zi;
+                }
+                put3(x, i, self.dinv[i] * zi);
+            }
         }
         if self.closed {
-            let mut zb = v3(x, n - 1);
-            for i in 0..m {
-                zb -= self.w[i] * v3(x, i);
+            for (c, x) in xs.iter_mut().enumerate() {
+                put3(x, n - 1, self.dinv[n - 1] * zb[c]);
             }
-            put3(x, n - 1, zb);
         }
-        // diagonal
-        for i in 0..n {
-            let y = self.dinv[i] * v3(x, i);
-            put3(x, i, y);
+        // back, x = L^-T y
+        for i in (0..m).rev() {
+            for x in xs.iter_mut() {
+                let mut xi = v3(x, i);
+                if i + 1 < m {
+                    xi -= self.l[i].transpose() * v3(x, i + 1);
+                }
+                if self.closed {
+                    xi -= self.w[i].transpose() * v3(x, n - 1);
+                }
+                put3(x, i, xi);
+            }
         }
-        self.back_substitute(x);
     }
 
     /// `x <- L^-T x`.

@@ -166,21 +166,47 @@ impl ChainSolve {
             factor.solve_in_place(&mut x);
             x
         };
-        let ycol = released.map(|_| solve(kcol.clone()));
-        // C_N row of a constraint: ones on its chords' component.
+        // The prescribed rotations move the right-hand side by -K_zF g_F.
+        let mut b = b0.clone();
+        if gz.iter().any(|&v| v != 0.0) {
+            let mut kg = vec![0.0; n3];
+            krel.mul_vec(&gz, &mut kg);
+            b.iter_mut().zip(&kg).for_each(|(b, k)| *b -= k);
+        }
+        let b_z = released.map_or(0.0, |z| b[z]);
+        // One multi-column solve: y0 = K^-1 b, Y = K^-1 K_NR and Z = K^-1 C_N^T
+        // (a row's C_N: ones on its chords' component).
+        let mut cols: Vec<Vec<f64>> = vec![b];
+        if released.is_some() {
+            cols.push(kcol.clone());
+        }
+        let zrows: Vec<usize> = (0..rows.len()).filter(|&c| rows[c].upto > 0).collect();
+        for &c in &zrows {
+            let mut col = vec![0.0; n3];
+            for e in 0..rows[c].upto.min(n) {
+                col[3 * e + 1 + rows[c].comp] = 1.0;
+            }
+            cols.push(col);
+        }
+        for col in cols.iter_mut() {
+            for i in 0..n3 {
+                if zfixed[i] {
+                    col[i] = 0.0;
+                }
+            }
+        }
+        {
+            let mut views: Vec<&mut [f64]> = cols.iter_mut().map(|c| c.as_mut_slice()).collect();
+            factor.solve_many(&mut views);
+        }
+        let mut cols = cols.into_iter();
+        let first_y0 = cols.next().expect("y0");
+        let ycol = released.map(|_| cols.next().expect("Y"));
+        let mut zcols: Vec<Option<Vec<f64>>> = vec![None; rows.len()];
+        for &c in &zrows {
+            zcols[c] = cols.next();
+        }
         let row_dot = |row: &Row, x: &[f64]| -> f64 { (0..row.upto.min(n)).map(|e| x[3 * e + 1 + row.comp]).sum() };
-        let zcols: Vec<Option<Vec<f64>>> = rows
-            .iter()
-            .map(|row| {
-                (row.upto > 0).then(|| {
-                    let mut c = vec![0.0; n3];
-                    for e in 0..row.upto.min(n) {
-                        c[3 * e + 1 + row.comp] = 1.0;
-                    }
-                    solve(c)
-                })
-            })
-            .collect();
 
         // The dense system: unknowns [base x, base y, released?, multipliers].
         let nr = 2 + usize::from(released.is_some());
@@ -229,18 +255,17 @@ impl ChainSolve {
             return Some(negative);
         }
 
-        // One solve of the bordered system for right-hand sides `b` (chain
-        // dofs: the free ones and the released one), `bb` (base) and `gr`
-        // (constraint rows); the fixed chain dofs are zero in `dz`.
-        // Also returns how much of y0 cancelled (max |y0| / max |dz|).
-        let bordered = |b: &[f64], bb: [f64; 2], gr: &[f64]| -> (Vec<f64>, Vec<f64>, f64) {
-            let y0 = solve(b.to_vec());
+        // The bordered system solved from y0 = K^-1 b, for the released
+        // rotation's right-hand side `b_z`, the base's `bb` and the rows'
+        // `gr`; the fixed chain dofs are zero in `dz`. Also returns how much
+        // of y0 cancelled (max |y0| / max |dz|).
+        let bordered = |y0: Vec<f64>, b_z: f64, bb: [f64; 2], gr: &[f64]| -> (Vec<f64>, Vec<f64>, f64) {
             let y0_max = y0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
             let mut rhs = DVector::<f64>::zeros(size);
             rhs[0] = bb[0];
             rhs[1] = bb[1];
-            if let Some(z) = released {
-                rhs[2] = b[z] - kcol.iter().zip(&y0).map(|(a, b)| a * b).sum::<f64>();
+            if released.is_some() {
+                rhs[2] = b_z - kcol.iter().zip(&y0).map(|(a, b)| a * b).sum::<f64>();
             }
             for (c, row) in rows.iter().enumerate() {
                 rhs[nr + c] = -gr[c] + row_dot(row, &y0);
@@ -292,15 +317,8 @@ impl ChainSolve {
             }
             (rho, rb, rg)
         };
-        // The prescribed rotations move the right-hand side by -K_zF g_F.
-        let mut b = b0.clone();
-        if gz.iter().any(|&v| v != 0.0) {
-            let mut kg = vec![0.0; n3];
-            krel.mul_vec(&gz, &mut kg);
-            b.iter_mut().zip(&kg).for_each(|(b, k)| *b -= k);
-        }
         let gr: Vec<f64> = rows.iter().map(|row| row.g).collect();
-        let (mut dz, mut u, cancelled) = bordered(&b, b_base, &gr);
+        let (mut dz, mut u, cancelled) = bordered(first_y0, b_z, b_base, &gr);
         for v in 0..n {
             if fixed[3 * v + 2] {
                 dz[3 * v] = gz[3 * v];
@@ -308,7 +326,8 @@ impl ChainSolve {
         }
         if cancelled > 1e3 {
             let (rho, rb, rg) = residual(&dz, &u, &b0, b_base, &gr);
-            let (cz, cu, _) = bordered(&rho, rb, &rg);
+            let rho_z = released.map_or(0.0, |z| rho[z]);
+            let (cz, cu, _) = bordered(solve(rho), rho_z, rb, &rg);
             for i in 0..n3 {
                 if !zfixed[i] || Some(i) == released {
                     dz[i] += cz[i];

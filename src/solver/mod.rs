@@ -440,6 +440,11 @@ impl Solver {
                 }
                 continue;
             }
+            // The floor's cheap part first; the tangent's only past it.
+            let atol = 16.0 * f64::EPSILON * self.force_scale;
+            if a <= tol * scale + 8.0 * atol {
+                continue;
+            }
             let floor = self.round_off_floor(i, q);
             if a > tol * scale + 8.0 * floor {
                 converged = false;
