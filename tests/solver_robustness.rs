@@ -438,3 +438,27 @@ fn long_cantilevers_dragged_at_the_tip_bend_into_the_cubic() {
         }
     }
 }
+
+/// A moment far beyond anything the rod can follow (it would roll the rod
+/// into millions of turns) fails as a value that says how far the loads were
+/// followed, never with a NaN in its message, and changes nothing.
+#[test]
+fn an_unreachable_load_says_how_far_it_got() {
+    let n = 20;
+    let curve = straight(n, 1.0);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let mut c = Constraints::new();
+    clamp(&mut c, &curve, 0);
+    let rest = State::rest(&curve);
+    let loads = [Load { vertex: n - 1, force: Vector::zeros(), moment: 99_999_999.0 }];
+    let err = solver.solve(Step { from: &rest, from_loads: &[], constraints: &c, loads: &loads }).unwrap_err();
+    match err {
+        SolveError::Unreached { what, reached, .. } => {
+            assert_eq!(what, "loads");
+            assert!((0.0..1.0).contains(&reached), "reached {reached}");
+        }
+        other => panic!("expected Unreached, got {other:?}"),
+    }
+    let text = err.to_string();
+    assert!(text.contains("% of the loads") && !text.contains("NaN"), "{text}");
+}

@@ -106,15 +106,25 @@ pub enum SolveError {
     Unbalanced { motion: &'static str },
     /// The cancel flag given to [`Solver::set_cancel`] was raised.
     Cancelled,
+    /// The prescribed motion or the loads could be followed only part of
+    /// the way (`reached`, from 0 to 1): past that no equilibrium was found
+    /// (a load too large for anything to hold, say).
+    Unreached { what: &'static str, reached: f64, iterations: usize },
 }
 
 impl fmt::Display for SolveError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             SolveError::Invalid(e) => write!(f, "invalid problem: {e}"),
-            SolveError::NotConverged { iterations, residual } => {
+            SolveError::NotConverged { iterations, residual } if residual.is_finite() => {
                 write!(f, "not converged after {iterations} iterations (residual {residual:.3e})")
             }
+            SolveError::NotConverged { iterations, .. } => write!(f, "not converged after {iterations} iterations"),
+            SolveError::Unreached { what, reached, iterations } => write!(
+                f,
+                "no equilibrium found past {:.0}% of the {what} ({iterations} iterations)",
+                100.0 * reached
+            ),
             SolveError::Singular { vertex } => write!(f, "singular tangent at vertex {vertex}"),
             SolveError::Cancelled => write!(f, "solve cancelled"),
             SolveError::Unbalanced { motion } => write!(
@@ -699,10 +709,11 @@ impl Solver {
         let mut last_error = None;
         while t < 1.0 {
             if report.substeps >= self.options.max_substeps || dt < 1e-6 {
-                return Err(last_error.unwrap_or(SolveError::NotConverged {
-                    iterations: report.iterations,
-                    residual: f64::NAN,
-                }));
+                return Err(match last_error {
+                    Some(e @ SolveError::NotConverged { residual, .. }) if residual.is_finite() => e,
+                    Some(e @ SolveError::Singular { .. }) => e,
+                    _ => SolveError::Unreached { what: "prescribed motion", reached: t, iterations: report.iterations },
+                });
             }
             let t_next = if t + dt >= 1.0 - 1e-12 { 1.0 } else { t + dt };
             let mut trial = q.clone();
@@ -1069,10 +1080,9 @@ impl Solver {
     ) -> Result<(), SolveError> {
         let mut lambda = 0.0f64;
         let mut dl = 1.0f64;
-        let loads = |l: f64| -> Vec<f64> { f0.iter().zip(f1).map(|(a, b)| a + l * (b - a)).collect() };
         while lambda < 1.0 {
             if report.substeps >= self.options.max_substeps {
-                return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
+                return Err(SolveError::Unreached { what: "loads", reached: lambda, iterations: report.iterations });
             }
             if dl < 1e-3 {
                 report.arc_length = true;
@@ -1081,7 +1091,7 @@ impl Solver {
             let next = (lambda + dl).min(1.0);
             let mut trial = q.clone();
             report.substeps += 1;
-            let fl = loads(next);
+            let fl = interpolate(f0, f1, next);
             let outcome = self.newton(&mut trial, fixed, &fl, report);
             if outcome == Err(SolveError::Cancelled) {
                 return Err(SolveError::Cancelled);
@@ -1111,7 +1121,7 @@ impl Solver {
     ) -> Result<(), SolveError> {
         let n3 = q.len();
         let fhat: Vec<f64> = (0..n3).map(|i| if fixed[i] { 0.0 } else { f1[i] - f0[i] }).collect();
-        let loads = |l: f64| -> Vec<f64> { f0.iter().zip(f1).map(|(a, b)| a + l * (b - a)).collect() };
+        let loads = |l: f64| interpolate(f0, f1, l);
         let mut lambda = lambda0;
         let mut radius = 0.1 * self.mean_segment * (self.n as f64).sqrt();
         let mut prev_dir: Option<Vec<f64>> = None;
@@ -1217,8 +1227,13 @@ impl Solver {
             lambda = new_lambda;
             radius *= 1.5;
         }
-        Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN })
+        Err(SolveError::Unreached { what: "loads", reached: lambda.clamp(0.0, 1.0), iterations: report.iterations })
     }
+}
+
+/// The loads `f0 + l (f1 - f0)` at load factor `l`.
+fn interpolate(f0: &[f64], f1: &[f64], l: f64) -> Vec<f64> {
+    f0.iter().zip(f1).map(|(a, b)| a + l * (b - a)).collect()
 }
 
 /// Curves with at least this many open elements are assembled on two threads.
