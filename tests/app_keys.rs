@@ -405,3 +405,63 @@ fn twenty_four_r_winds_the_free_end_into_a_circle() {
     assert!(b.message().is_none(), "48r at once: {:?}", b.message());
     assert!((b.state().theta(39) - 4.0 * std::f64::consts::PI).abs() < 1e-12);
 }
+
+/// The `length` figure of the status line.
+fn shown_length(a: &App) -> f64 {
+    let s = a.solve_status();
+    let rest = s.split("length ").nth(1).unwrap_or_else(|| panic!("no length in {s:?}"));
+    rest.split(' ').next().unwrap().parse().unwrap_or_else(|e| panic!("{e}: {s:?}"))
+}
+
+#[test]
+fn the_status_length_is_the_rod_length_with_its_bows() {
+    // Bent into a circle (24r), the nonlinear model keeps the rod's length
+    // (chords plus bows, eq. 16's correction) at the rest length while the
+    // chords' polyline shrinks; the co-rotational model keeps the chords, so
+    // its rod, bows included, is longer than rest. The status line shows
+    // the rod, so it stays 195 under the first and grows under the second,
+    // and in both it exceeds the polyline through the vertices.
+    let mut a = default_app();
+    assert_eq!(shown_length(&a), 195.0, "at rest, rod, polyline and rest agree");
+    drive(&mut a, keys("24r"));
+    assert!(a.message().is_none(), "{:?}", a.message());
+    let (shown, polyline) = (shown_length(&a), a.state().length(false));
+    assert!((shown - 195.0).abs() < 1e-3 * 195.0, "nonlinear: shown {shown}");
+    assert!(polyline < 195.0 - 0.1, "the chords shrink: polyline {polyline}");
+    assert!(shown > polyline + 0.1, "shown {shown} vs polyline {polyline}");
+
+    let mut c = default_app();
+    drive(&mut c, keys("s")); // nonlinear -> corotational
+    assert_eq!(c.problem().model, flexcurve::model::ModelKind::Corotational);
+    drive(&mut c, keys("24r"));
+    assert!(c.message().is_none(), "{:?}", c.message());
+    let (shown, polyline) = (shown_length(&c), c.state().length(false));
+    assert!((polyline - 195.0).abs() < 1e-3 * 195.0, "corotational keeps the chords: {polyline}");
+    assert!(shown > polyline + 0.1, "corotational: shown {shown} vs polyline {polyline}");
+
+    drive(&mut c, keys("u"));
+    assert_eq!(shown_length(&c), 195.0, "undo restores the rest length");
+    drive(&mut c, vec![code(KeyCode::Char('r'), KeyModifiers::CONTROL)]);
+    assert_eq!(shown_length(&c), shown, "redo restores the bent rod's length");
+}
+
+#[test]
+fn under_the_linear_model_the_status_length_measures_the_drawn_rod() {
+    // The linear model's modes are linearised about the rest shape, so its
+    // own `rod_length` would count a rotated segment as stretched; the
+    // status line measures the drawn rod with the geometric kinematics.
+    use flexcurve::model::ModelKind;
+    use flexcurve::solver::Solver;
+    let mut a = default_app();
+    drive(&mut a, keys("ss"));
+    assert_eq!(a.problem().model, ModelKind::Linear);
+    assert_eq!(shown_length(&a), 195.0);
+    drive(&mut a, keys("6r"));
+    assert!(a.message().is_none(), "{:?}", a.message());
+    let p = a.problem();
+    let geometric = Solver::new(&p.curve, &p.material, ModelKind::Nonlinear).unwrap().rod_length(a.state());
+    let linearised = Solver::new(&p.curve, &p.material, ModelKind::Linear).unwrap().rod_length(a.state());
+    let shown = shown_length(&a);
+    assert!((shown - geometric).abs() < 1e-4, "shown {shown}, geometric {geometric}");
+    assert!((linearised - geometric).abs() > 1e-2, "the check can tell them apart: {linearised} vs {geometric}");
+}

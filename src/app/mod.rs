@@ -98,6 +98,14 @@ pub struct App {
     pub(crate) state: State,
     pub(crate) report: Option<Report>,
     pub(crate) solver: Solver,
+    /// The length of the rod in `state`, bows of bent segments included
+    /// (`Solver::rod_length`), as the status line shows it: measured once
+    /// per new state, not per frame. `None` if it could not be measured.
+    pub(crate) rod_length: Option<f64>,
+    /// A solver of the geometric (nonlinear) kinematics, kept only while
+    /// the model is linear, whose linearised modes do not measure the drawn
+    /// rod: it serves `rod_length` alone.
+    pub(crate) length_gauge: Option<Solver>,
     pub(crate) selected: usize,
     pub(crate) view: View,
     pub(crate) mode: Mode,
@@ -178,6 +186,8 @@ impl App {
             state,
             report,
             solver,
+            rod_length: None,
+            length_gauge: None,
             selected,
             view: View { center: Point::new(0.0, 0.0), half: crate::model::Vector::new(1.0, 1.0) },
             mode: Mode::Normal,
@@ -199,6 +209,7 @@ impl App {
             canvas_area: Cell::new(Rect::default()),
         };
         app.view = app.fitted_view();
+        app.measure_rod();
         Ok(app)
     }
 
@@ -239,6 +250,14 @@ impl App {
     /// The report of the solve that found the current state.
     pub fn report(&self) -> Option<&Report> {
         self.report.as_ref()
+    }
+
+    /// The length of the rod in the current state, the bows of bent
+    /// segments included (`Solver::rod_length`, with the geometric
+    /// kinematics whatever the model): what the status line shows as
+    /// `length`. The nonlinear model keeps it at the rest length.
+    pub fn rod_length(&self) -> Option<f64> {
+        self.rod_length
     }
 
     /// The scene the editor was opened on, as it was read.
@@ -379,6 +398,23 @@ impl App {
             selected: self.selected,
             label: label.to_string(),
         }
+    }
+
+    /// Measures `rod_length` for the current state: O(n), called whenever
+    /// the state changes. The nonlinear and co-rotational solvers measure
+    /// the drawn rod themselves; the linear model's modes are linearised
+    /// about the rest shape (a rotated segment would seem to stretch), so a
+    /// geometric gauge, built once when needed, measures it instead.
+    pub(crate) fn measure_rod(&mut self) {
+        if self.solver.model() != ModelKind::Linear {
+            self.length_gauge = None;
+            self.rod_length = Some(self.solver.rod_length(&self.state));
+            return;
+        }
+        if self.length_gauge.is_none() {
+            self.length_gauge = Solver::new(&self.problem.curve, &self.problem.material, ModelKind::Nonlinear).ok();
+        }
+        self.rod_length = self.length_gauge.as_ref().map(|g| g.rod_length(&self.state));
     }
 
     pub(crate) fn moment_at(&self, v: usize) -> f64 {

@@ -331,6 +331,7 @@ impl App {
                 self.problem.model = edit.model;
                 self.problem.material = edit.material;
                 self.state = eq.state;
+                self.measure_rod();
                 self.last_solve = Some(SolveInfo { report: eq.report.clone(), elapsed });
                 self.report = Some(eq.report);
                 self.dirty = true;
@@ -366,6 +367,7 @@ impl App {
         self.problem.model = snap.model;
         self.problem.material = snap.material;
         self.state = snap.state;
+        self.measure_rod();
         self.report = snap.report;
         self.selected = snap.selected.min(self.problem.curve.vertex_count() - 1);
         // The time shown was the last solve's, not this state's.

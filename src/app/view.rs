@@ -215,12 +215,11 @@ impl App {
     pub fn solve_status(&self) -> String {
         let model = self.problem.model.name();
         let theory = self.problem.material.theory.name();
-        let closed = self.problem.curve.is_closed();
-        let mut s = format!(
-            "{model} · {theory} · length {} (rest {})",
-            round(strided_length(self.state.as_slice(), closed), 4),
-            round(self.problem.curve.length(), 4)
-        );
+        // The rod's length, bows of bent segments included: what the
+        // nonlinear model keeps (the chords' polyline is shorter where the
+        // rod bends).
+        let length = self.rod_length.map_or_else(|| "?".to_string(), |l| round(l, 4));
+        let mut s = format!("{model} · {theory} · length {length} (rest {})", round(self.problem.curve.length(), 4));
         match &self.report {
             Some(r) => {
                 s += &format!(" · {} it · res {}", r.iterations, self.residual_text(r.residual));
@@ -357,15 +356,6 @@ impl App {
     }
 }
 
-/// Length of the polyline through `q = [x0, y0, t0, x1, ...]`, without
-/// allocating (the same sum as `State::length`).
-fn strided_length(q: &[f64], closed: bool) -> f64 {
-    let n = q.len() / 3;
-    let seg = |a: usize, b: usize| (q[3 * b] - q[3 * a]).hypot(q[3 * b + 1] - q[3 * a + 1]);
-    let open: f64 = (1..n).map(|i| seg(i - 1, i)).sum();
-    if closed && n > 1 { open + seg(n - 1, 0) } else { open }
-}
-
 /// A float rounded to `digits` decimals for display, without "-0".
 fn round(v: f64, digits: usize) -> String {
     let s = format!("{v:.digits$}");
@@ -444,16 +434,6 @@ mod tests {
         let ((x0, _), (x1, _)) = clip((-10.0, 5.0), (20.0, 5.0), r, r).unwrap();
         assert_eq!((x0, x1), (-0.5, 9.5));
         assert_eq!(clip((f64::NAN, 0.0), (1.0, 1.0), r, r), None);
-    }
-
-    #[test]
-    fn strided_length_is_the_state_length() {
-        let pts = [Point::new(0.0, 0.0), Point::new(3.0, 4.0), Point::new(3.0, 0.0)];
-        let st = crate::model::State::from_parts(&pts, &[0.0, 1.0, 2.0]).unwrap();
-        for closed in [false, true] {
-            assert!((strided_length(st.as_slice(), closed) - st.length(closed)).abs() < 1e-12);
-        }
-        assert_eq!(strided_length(st.as_slice(), true), 12.0);
     }
 
     #[test]
