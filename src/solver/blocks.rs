@@ -173,6 +173,9 @@ pub(crate) fn put3(y: &mut [f64], i: usize, v: Vector3<f64>) {
     y[3 * i + 2] = v.z;
 }
 
+/// Vertices from which several right-hand sides are solved on two threads.
+const PARALLEL_SOLVE: usize = 4096;
+
 /// Why a factorisation failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SingularBlock {
@@ -263,7 +266,8 @@ impl Factor {
 
     /// Factors `k` with the masked dofs' rows and columns replaced by those
     /// of `scale` times the identity (as [`BlockTridiag::apply_dirichlet`]
-    /// would, without touching `k`).
+    /// would, without touching `k`); `scale` is also the scale of the
+    /// pivots' singularity test (the largest diagonal entry, say).
     pub fn factor_masked(&mut self, k: &BlockTridiag, fixed: &[bool], scale: f64) -> Result<(), SingularBlock> {
         self.factor_with(k, false, Some((fixed, scale)))
     }
@@ -276,10 +280,8 @@ impl Factor {
 
     fn factor_with(&mut self, k: &BlockTridiag, modify: bool, mask: Option<(&[bool], f64)>) -> Result<(), SingularBlock> {
         let n = k.n();
-        let closed = k.corner.is_some();
-        let m = if closed { n - 1 } else { n };
         let scale = match mask {
-            Some((_, s)) => k.max_diag().max(s),
+            Some((_, s)) => s,
             None => k.max_diag(),
         };
         // Blocks as read through the mask.
@@ -287,15 +289,18 @@ impl Factor {
             mask.map_or([false; 3], |(f, _)| [f[3 * v], f[3 * v + 1], f[3 * v + 2]])
         };
         let off = |b: &Matrix3<f64>, row: usize, col: usize| -> Matrix3<f64> {
-            if mask.is_none() {
+            let (fr, fc) = (fixed3(row), fixed3(col));
+            if fr == [false; 3] && fc == [false; 3] {
                 return *b;
             }
-            let (fr, fc) = (fixed3(row), fixed3(col));
             Matrix3::from_fn(|i, j| if fr[i] || fc[j] { 0.0 } else { b[(i, j)] })
         };
         let diag = |v: usize| -> Matrix3<f64> {
             let Some((_, s)) = mask else { return k.diag[v] };
             let f = fixed3(v);
+            if f == [false; 3] {
+                return k.diag[v];
+            }
             Matrix3::from_fn(|i, j| {
                 if f[i] || f[j] {
                     if i == j { s } else { 0.0 }
@@ -305,6 +310,9 @@ impl Factor {
             })
         };
         let lower = |i: usize| off(&k.lower[i], i + 1, i);
+        // A corner the mask empties leaves an open band (no border to fill).
+        let closed = k.corner.is_some_and(|c| off(&c, n - 1, 0) != Matrix3::zeros());
+        let m = if closed { n - 1 } else { n };
         self.closed = closed;
         self.negative = 0;
         self.neg_block = None;
@@ -376,8 +384,21 @@ impl Factor {
 
     /// Solves `K x = b` in place for several right-hand sides at once: two
     /// passes over the factor (forward with the diagonal, then back), each
-    /// block read once for all of them.
+    /// block read once for all of them; on long curves, the columns split
+    /// over two threads.
     pub fn solve_many(&self, xs: &mut [&mut [f64]]) {
+        if xs.len() >= 2 && self.n() >= PARALLEL_SOLVE {
+            let (a, b) = xs.split_at_mut(xs.len() / 2);
+            std::thread::scope(|scope| {
+                scope.spawn(|| self.solve_columns(b));
+                self.solve_columns(a);
+            });
+        } else {
+            self.solve_columns(xs);
+        }
+    }
+
+    fn solve_columns(&self, xs: &mut [&mut [f64]]) {
         let n = self.n();
         let m = if self.closed { n - 1 } else { n };
         let mut zb: Vec<Vector3<f64>> = if self.closed { xs.iter().map(|x| v3(x, n - 1)).collect() } else { Vec::new() };

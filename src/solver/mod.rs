@@ -813,24 +813,23 @@ impl Solver {
     /// Largest change of an element's relative rotation between two states:
     /// a sub-step must follow the curve continuously, never jump a turn.
     fn max_relative_rotation_change(&self, a: &[f64], b: &[f64]) -> f64 {
-        // Cheap bound first: a relative rotation changes by at most the
-        // rotation of its vertex plus that of its chord. A chord no shorter
-        // than l0 / 2 whose ends move by at most `mv` each turns by at most
-        // (pi / 2) 2 mv / (l0 / 2) = 2 pi mv / l0.
-        let (mut rot, mut mv) = (0.0f64, 0.0f64);
-        for v in 0..self.n {
-            rot = rot.max((b[3 * v + 2] - a[3 * v + 2]).abs());
-            mv = mv.max((b[3 * v] - a[3 * v]).hypot(b[3 * v + 1] - a[3 * v + 1]));
-        }
-        let min_l0 = self.elements.iter().map(|e| e.l0).fold(f64::INFINITY, f64::min);
-        let chord_turn = std::f64::consts::PI * 2.0 * mv / min_l0;
-        if rot + chord_turn < 0.5 {
-            return rot + chord_turn;
-        }
+        // Per element, a cheap bound first: a relative rotation changes by at
+        // most its vertex's rotation plus its chord's, and two chords u, v
+        // at an angle phi <= pi satisfy |u - v| >= 2 min(|u|, |v|) phi / pi.
+        // Only where the bound is not small is the change computed exactly.
         let mut worst: f64 = 0.0;
         for ((e, &(i, j)), q0) in self.elements.iter().zip(&self.pairs).zip(&self.rest_local) {
-            let ma = element::modes(self.model, e, &local_q(q0, a, i, j), q0);
-            let mb = element::modes(self.model, e, &local_q(q0, b, i, j), q0);
+            let (qa, qb) = (local_q(q0, a, i, j), local_q(q0, b, i, j));
+            let (la, lb) = (qa[3].hypot(qa[4]), qb[3].hypot(qb[4]));
+            let dd = (qb[3] - qa[3]).hypot(qb[4] - qa[4]);
+            let chord_turn = std::f64::consts::FRAC_PI_2 * dd / la.min(lb);
+            let bound = (qb[2] - qa[2]).abs().max((qb[5] - qa[5]).abs()) * 2.0 + 2.0 * chord_turn;
+            if bound < 0.5 {
+                worst = worst.max(bound);
+                continue;
+            }
+            let ma = element::modes(self.model, e, &qa, q0);
+            let mb = element::modes(self.model, e, &qb, q0);
             worst = worst.max((ma.r2 - mb.r2).abs()).max((ma.r3 - mb.r3).abs());
         }
         worst
