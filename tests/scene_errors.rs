@@ -46,6 +46,14 @@ fn check(text: &str, says: &[&str], at: &str) {
         msg.starts_with(&format!("line {line}, column {column}: ")),
         "{msg}"
     );
+    // A scene parsed first and built later (Scene::parse or Scene::load,
+    // then build) reports the same error at the same place.
+    if let Ok(parsed) = Scene::parse(text) {
+        match parsed.build() {
+            Ok(_) => panic!("parse + build accepted what read refused: {msg}"),
+            Err(later) => assert_eq!(later.to_string(), msg, "parse, then build"),
+        }
+    }
 }
 
 const GOOD_CURVE: &str =
@@ -270,4 +278,82 @@ fn not_utf8() {
         Some((2, 23)),
         "the bad byte follows 22 characters"
     );
+}
+
+/// Writes `text` to a scene file and loads it (`Scene::load`, no build).
+fn load_text(name: &str, text: &str) -> Scene {
+    let dir = std::env::temp_dir().join(format!("flexcurve-scene-errors-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, text).unwrap();
+    let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{name} does not load: {e}"));
+    let _ = std::fs::remove_file(&path);
+    scene
+}
+
+/// `Scene::load` then `build`: the error, with its position.
+fn load_then_build_err(name: &str, text: &str) -> (String, (usize, usize)) {
+    let e = match load_text(name, text).build() {
+        Ok(_) => panic!("{name} built:\n{text}"),
+        Err(e) => e,
+    };
+    let msg = e.to_string();
+    let at = e.position().unwrap_or_else(|| panic!("{name}: no position in {msg:?}"));
+    assert!(msg.starts_with(&format!("line {}, column {}: ", at.0, at.1)), "{msg}");
+    (msg, at)
+}
+
+#[test]
+fn errors_of_build_after_load_carry_line_and_column() {
+    // A constraint's vertex out of range: at the index.
+    let text = scene(
+        "  \"constraints\": [\n    { \"vertex\": 0, \"fix\": [\"x\"] },\n    { \"vertex\": 7, \"fix\": [\"y\"] }\n  ]",
+    );
+    let (msg, at) = load_then_build_err("range.json", &text);
+    assert!(msg.contains("constraints[1].vertex") && msg.contains("vertex 7"), "{msg}");
+    assert_eq!(at, position_of(&text, "7, \"fix\": [\"y\"]"), "{msg}");
+
+    // A contradictory constraint: at the entry that contradicts.
+    let text = scene(
+        "  \"constraints\": [\n    { \"vertex\": 2, \"position\": [2, 1] },\n    { \"vertex\": 2, \"y\": -1 }\n  ]",
+    );
+    let (msg, at) = load_then_build_err("contradiction.json", &text);
+    assert!(msg.contains("constraints[1]") && msg.contains("contradictory"), "{msg}");
+    assert_eq!(at, position_of(&text, "{ \"vertex\": 2, \"y\""), "{msg}");
+
+    // A zero-length segment: at the point that repeats its predecessor.
+    let text = "{\n  \"version\": 1,\n  \"curve\": {\n    \"points\": [[0, 0], [1, 0],\n      [2, 0], [2, 0]]\n  }\n}";
+    let (msg, at) = load_then_build_err("zero.json", text);
+    assert!(msg.contains("zero length") && msg.contains("curve.points[3]"), "{msg}");
+    assert_eq!(at, (5, 15), "{msg}");
+    assert_eq!(at, position_of(text, "[2, 0]]"), "{msg}");
+
+    // A load's vertex out of range.
+    let text = scene("  \"loads\": [ { \"vertex\": 12, \"moment\": 1 } ]");
+    let (msg, at) = load_then_build_err("load.json", &text);
+    assert!(msg.contains("loads[0].vertex"), "{msg}");
+    assert_eq!(at, position_of(&text, "12, \"moment\""), "{msg}");
+}
+
+#[test]
+fn a_scene_changed_after_loading_names_the_field_without_a_stale_position() {
+    // The text no longer describes the scene: a position taken from it could
+    // point at the wrong place, so the error names the field only.
+    let text = scene("  \"constraints\": [ { \"vertex\": 0, \"fix\": [\"x\", \"y\"] } ]");
+    let mut s = load_text("changed.json", &text);
+    s.build().expect("the scene as written is valid");
+    s.constraints[0].vertex = 9;
+    let e = s.build().unwrap_err();
+    assert_eq!(e.position(), None, "{e}");
+    assert!(e.to_string().starts_with("constraints[0].vertex: "), "{e}");
+    // Changed back, the text describes it again (and a clone keeps the text).
+    s.constraints[0].vertex = 0;
+    let mut t = s.clone();
+    t.build().unwrap();
+    t.loads.clear();
+    t.constraints[0].fix = Some(vec!["z".into()]);
+    let e = t.build().unwrap_err();
+    assert_eq!(e.position(), None, "{e}");
+    let e = load_text("changed2.json", &text.replace("\"y\"]", "\"z\"]")).build().unwrap_err();
+    assert_eq!(e.position(), Some(position_of(&text.replace("\"y\"]", "\"z\"]"), "\"z\"")), "{e}");
 }

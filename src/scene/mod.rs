@@ -143,6 +143,31 @@ pub struct Scene {
     /// Top-level fields this program does not interpret, kept as written.
     #[serde(flatten)]
     pub extra: Map<String, Value>,
+    /// The text the scene was parsed from, so that [`Scene::build`] can
+    /// give the line and column of a field it refuses. Never written, and
+    /// ignored by `==`.
+    #[serde(skip)]
+    source: Source,
+}
+
+/// The text a scene was parsed from (shared by clones). Equal to every
+/// other: two scenes are equal by their fields, wherever they came from.
+#[derive(Clone, Default)]
+struct Source(Option<std::sync::Arc<str>>);
+
+impl PartialEq for Source {
+    fn eq(&self, _: &Source) -> bool {
+        true
+    }
+}
+
+impl std::fmt::Debug for Source {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match &self.0 {
+            Some(t) => write!(f, "Source({} bytes)", t.len()),
+            None => f.write_str("Source(none)"),
+        }
+    }
 }
 
 fn default_model() -> String {
@@ -459,12 +484,15 @@ impl Scene {
             state: None,
             report: None,
             extra: Map::new(),
+            source: Source::default(),
         }
     }
 
     /// Parses a scene; syntax and type errors carry the line and column.
+    /// The scene remembers its text, so that errors of a later
+    /// [`Scene::build`] carry their line and column too.
     pub fn parse(text: &str) -> Result<Scene, SceneError> {
-        let scene: Scene = serde_json::from_str(text).map_err(syntax_error)?;
+        let mut scene: Scene = serde_json::from_str(text).map_err(syntax_error)?;
         if scene.version != VERSION {
             return Err(SceneError::at(
                 JsonPath::root().key("version"),
@@ -475,6 +503,7 @@ impl Scene {
             )
             .locate_in(text));
         }
+        scene.source = Source(Some(text.into()));
         Ok(scene)
     }
 
@@ -523,8 +552,24 @@ impl Scene {
 
     /// Builds the model: validated curve, material, constraints and loads,
     /// and the starting state. `fix` holds dofs at their starting value.
-    /// Errors name the offending field; [`Scene::read`] adds its position.
+    /// Errors name the offending field, and for a scene parsed from text
+    /// ([`Scene::parse`], [`Scene::load`]) give its line and column as long
+    /// as the scene is still what the text says (a scene changed since has
+    /// no text to point into, and its errors only name the field).
     pub fn build(&self) -> Result<Loaded, SceneError> {
+        self.build_unlocated().map_err(|e| match &self.source.0 {
+            Some(text) if e.position().is_none() && self.is_parsed_from(text) => e.locate_in(text),
+            _ => e,
+        })
+    }
+
+    /// Whether `text` still parses to this scene (checked only when an error
+    /// is to be located: fields are public and may have changed).
+    fn is_parsed_from(&self, text: &str) -> bool {
+        serde_json::from_str::<Scene>(text).is_ok_and(|parsed| parsed == *self)
+    }
+
+    fn build_unlocated(&self) -> Result<Loaded, SceneError> {
         let root = JsonPath::root();
         let (points, closed) = self.curve.resolve()?;
         let from_points = self.curve.points.is_some();
