@@ -441,7 +441,7 @@ fn long_cantilevers_dragged_at_the_tip_bend_into_the_cubic() {
 
 /// A moment far beyond anything the rod can follow (it would roll the rod
 /// into millions of turns) fails as a value that says how far the loads were
-/// followed, never with a NaN in its message, and changes nothing.
+/// followed, never with a NaN in its message.
 #[test]
 fn an_unreachable_load_says_how_far_it_got() {
     let n = 20;
