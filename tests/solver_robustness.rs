@@ -462,3 +462,30 @@ fn an_unreachable_load_says_how_far_it_got() {
     let text = err.to_string();
     assert!(text.contains("% of the loads") && !text.contains("NaN"), "{text}");
 }
+
+/// The same 100,000-segment cantilever clamped at its last vertex instead
+/// of its first, loaded at vertex 0: the same answer (linear beam theory).
+/// The chain coordinates run from vertex 0 either way, so here the pinned
+/// far end is a constraint row with a compliance of L^3 / 3EI; a scaling of
+/// the dense system that made it look singular once sent this case to the
+/// absolute factorisation, which reported a tip deflection of 5 for 100.
+#[test]
+fn a_long_cantilever_clamped_at_its_last_vertex_matches_beam_theory() {
+    let n = 100_001;
+    let len = (n - 1) as f64;
+    let curve = straight(n, 1.0);
+    let mat = Material::default();
+    let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+    let mut c = Constraints::new();
+    clamp(&mut c, &curve, n - 1);
+    let v_ref = len / 1000.0;
+    let p = 3.0 * mat.e * mat.i * v_ref / len.powi(3);
+    let loads = [Load { vertex: 0, force: Vector::new(0.0, p), moment: 0.0 }];
+    let rest = State::rest(&curve);
+    let eq = solver
+        .solve(Step { from: &rest, from_loads: &[], constraints: &c, loads: &loads })
+        .unwrap_or_else(|e| panic!("{e}"));
+    let v = eq.state.point(0).y;
+    assert!((v - v_ref).abs() < 2e-4 * v_ref, "tip deflection {v} vs {v_ref}");
+    assert_eq!(eq.report.escapes, 0, "no saddle on the way");
+}

@@ -242,7 +242,22 @@ impl ChainSolve {
             }
         }
         // Inertia and solve on the diagonally scaled system (a congruence).
-        let d: Vec<f64> = (0..size).map(|i| if t[(i, i)] != 0.0 { 1.0 / t[(i, i)].abs().sqrt() } else { 1.0 }).collect();
+        // The released rotation's row is scaled by its unreduced stiffness (its
+        // Schur pivot is a round-off-sized zero when it is the rigid rotation);
+        // the base rows, which have no diagonal, so that their largest scaled
+        // coupling is one.
+        let mut d: Vec<f64> = (0..size)
+            .map(|i| {
+                let tii = if released.is_some() && i == 2 { k_released } else { t[(i, i)] };
+                if tii != 0.0 { 1.0 / tii.abs().sqrt() } else { 1.0 }
+            })
+            .collect();
+        for comp in 0..2 {
+            let m = (nr..size).map(|j| t[(comp, j)].abs() * d[j]).fold(0.0f64, f64::max);
+            if m > 0.0 {
+                d[comp] = 1.0 / m;
+            }
+        }
         let ts = DMatrix::from_fn(size, size, |i, j| d[i] * t[(i, j)] * d[j]);
         let eig = ts.symmetric_eigen();
         let top = eig.eigenvalues.iter().fold(0.0f64, |m, l| m.max(l.abs()));

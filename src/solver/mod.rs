@@ -4,16 +4,28 @@
 //! Newton-Raphson with line search, adaptive sub-stepping of prescribed
 //! motions, escape from saddle points and arc-length continuation of loads.
 //!
-//! ## Constraints: elimination, not Lagrange multipliers
-//! Every constraint here prescribes one degree of freedom (`x`, `y` or
-//! `theta` of a vertex), so the solver eliminates the prescribed unknowns
-//! instead of adding Lagrange multipliers as the paper does. Both satisfy the
-//! constraints exactly; elimination keeps the reduced tangent symmetric
-//! positive definite at a stable equilibrium (a Lagrangian system is always
-//! indefinite), so the same `L D L^T` factorisation both solves the Newton
-//! system and tells, through its inertia, whether the equilibrium is a
-//! minimum of the energy or a saddle. Prescribed values are written into the
-//! state directly, so they hold to the last bit after every solve.
+//! ## Constraints: Lagrange multipliers in chain coordinates
+//! Every constraint prescribes one degree of freedom (`x`, `y` or `theta` of
+//! a vertex); prescribed values are written into the state directly, so they
+//! hold to the last bit after every solve. The Newton system is solved in
+//! chain coordinates ([`chain`]: per vertex its rotation and the chord to the
+//! next), where prescribed rotations are eliminated and prescribed positions
+//! (sums of chords) are joined by Lagrange multipliers, as in the paper,
+//! through a small dense system. Its inertia (Haynsworth) says whether the
+//! tangent on the free dofs is positive definite, that is whether an
+//! equilibrium is a minimum of the energy or a saddle. Where it is not, or
+//! the chain solve does not apply (dozens of pinned positions), the plain
+//! `L D L^T` of the tangent in absolute coordinates with the prescribed
+//! dofs eliminated takes over: with modified pivots it gives a descent
+//! direction, and a negative pivot a direction of negative curvature to
+//! leave the saddle along.
+//!
+//! ## Unknowns: displacements
+//! The solver's unknowns are displacements from the rest state, and each
+//! element reads its chord as its rest chord plus a difference of
+//! displacements: a chord is as exact 100,000 segments from the origin as at
+//! it. The displacements a solve ends on are kept; a solve that starts from
+//! the state it returned starts from them.
 //!
 //! ## Free rigid motions
 //! When the constraints leave a rigid motion free (for example only the
@@ -315,6 +327,7 @@ impl Solver {
         self.assemble(&self.displacements(state.as_slice()), true);
         let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
         self.k.apply_dirichlet(&fixed, scale);
+        self.k_fresh = false;
         self.factor.factor(&self.k)?;
         Ok(self.factor.negative)
     }
@@ -510,8 +523,8 @@ impl Solver {
 
         // The solver's unknowns are displacements from the rest state.
         let from = step.from.as_slice();
-        let mut q = match self.last.take() {
-            Some((state, u)) if state == from => u,
+        let mut q = match &self.last {
+            Some((state, u)) if state == from => u.clone(),
             _ => self.displacements(from),
         };
         let mut fixed = vec![false; 3 * n];
