@@ -489,3 +489,27 @@ fn a_long_cantilever_clamped_at_its_last_vertex_matches_beam_theory() {
     assert!((v - v_ref).abs() < 2e-4 * v_ref, "tip deflection {v} vs {v_ref}");
     assert_eq!(eq.report.escapes, 0, "no saddle on the way");
 }
+
+/// A model switch starts a solve from another model's equilibrium, which
+/// can be far from one of this model (the linear model's answer to a full
+/// twist stretches the rod several times over) with nothing to split into
+/// sub-steps: Newton still gets there, and the nonlinear rod keeps its length.
+#[test]
+fn a_solve_from_another_models_equilibrium_converges() {
+    let n = 40;
+    let curve = straight(n, 5.0);
+    let mat = Material::default();
+    let mut c = Constraints::new();
+    clamp(&mut c, &curve, 0);
+    c.set(n - 1, Dof::Theta, TAU);
+    let rest = State::rest(&curve);
+    let mut nonlinear = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+    let twisted = nonlinear.solve(step(&rest, &c)).unwrap().state;
+    let mut linear = Solver::new(&curve, &mat, ModelKind::Linear).unwrap();
+    let lin = linear.solve(step(&twisted, &c)).unwrap().state;
+    let len = 5.0 * (n - 1) as f64;
+    assert!(nonlinear.rod_length(&lin) > 1.5 * len, "the linear state is far from the nonlinear rod");
+    let back = nonlinear.solve(step(&lin, &c)).unwrap_or_else(|e| panic!("{e}"));
+    assert!((nonlinear.rod_length(&back.state) - len).abs() < 0.01 * len);
+    assert_eq!(nonlinear.negative_eigenvalues(&back.state, &c), Ok(0));
+}

@@ -552,8 +552,11 @@ impl Solver {
         if f0 != f1 {
             self.load_stage(&mut q, &fixed, &f0, &f1, &mut report)?;
         } else if report.substeps == 0 {
-            // Nothing moved: still make sure the start is an equilibrium.
-            self.newton(&mut q, &fixed, &f1, &mut report)?;
+            // Nothing moved: still make sure the start is an equilibrium. It
+            // may be far from one (the equilibrium of another model, after a
+            // switch) and there is no path to split into sub-steps, so
+            // Newton gets a larger budget.
+            self.newton_within(&mut q, &fixed, &f1, &mut report, 4 * self.options.max_iterations)?;
         }
 
         // Final residual over every dof the user left free.
@@ -853,6 +856,11 @@ impl Solver {
     /// tangent is not positive definite and escape along negative curvature
     /// from saddles.
     fn newton(&mut self, q: &mut [f64], fixed: &[bool], f: &[f64], report: &mut Report) -> Result<(), SolveError> {
+        self.newton_within(q, fixed, f, report, self.options.max_iterations)
+    }
+
+    /// [`Solver::newton`] with at most `budget` iterations.
+    fn newton_within(&mut self, q: &mut [f64], fixed: &[bool], f: &[f64], report: &mut Report, budget: usize) -> Result<(), SolveError> {
         let n3 = q.len();
         let mut r = vec![0.0; n3];
         let mut step = vec![0.0; n3];
@@ -871,7 +879,7 @@ impl Solver {
         let mut assembled: Option<f64> = None;
         let mut best = f64::INFINITY;
         let mut stalled = 0;
-        for _ in 0..self.options.max_iterations {
+        for _ in 0..budget {
             if self.cancelled() {
                 return Err(SolveError::Cancelled);
             }
