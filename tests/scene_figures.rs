@@ -319,3 +319,24 @@ fn fig10_an_arc_dragged_horizontally_keeps_its_length() {
         "the arc opened: chord {chord0} -> {chord1}"
     );
 }
+
+/// Figure 3's rod after its loops (as the editor leaves it at 100x30), its
+/// tip's rotation then set 15 degrees further: the path of that rotation has
+/// a limit point (a snap). Newton from the last equilibrium before it had
+/// found nothing within its budget on any sub-step, down to 1e-6 of the
+/// turn; given longer on such tiny sub-steps, it lands on a stable
+/// equilibrium past the snap, with the rod's length kept.
+#[test]
+fn fig3_loop_turns_past_a_snap() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fig3_loop_turned.json");
+    let (_, loaded) = Scene::open(&path).unwrap_or_else(|e| panic!("{e}"));
+    let p = &loaded.problem;
+    let mut solver = Solver::new(&p.curve, &p.material, p.model).unwrap();
+    let eq = solver
+        .solve(Step { from: &loaded.state, from_loads: &p.loads, constraints: &p.constraints, loads: &p.loads })
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(eq.state.theta(119), p.constraints.get(119, Dof::Theta).unwrap());
+    let len = p.curve.length();
+    assert!((solver.rod_length(&eq.state) - len).abs() < 0.01 * len);
+    assert_eq!(solver.negative_eigenvalues(&eq.state, &p.constraints), Ok(0));
+}

@@ -739,7 +739,10 @@ impl Solver {
                 }
             }
             report.substeps += 1;
-            match self.substep(q, &mut trial, fixed, f, report) {
+            // On a sub-step this small the path has a limit point (a snap):
+            // the equilibrium beyond may be far, so Newton gets longer.
+            let budget = if dt <= dt_cap / 64.0 { 10 * self.options.max_iterations } else { self.options.max_iterations };
+            match self.substep(q, &mut trial, fixed, f, report, budget) {
                 // A jump that persists on a tiny sub-step is a snap (a limit
                 // point of the prescribed path, as when a twisted rod throws a
                 // loop): a real rod snaps too, so the stable equilibrium on
@@ -780,6 +783,7 @@ impl Solver {
         fixed: &[bool],
         f: &[f64],
         report: &mut Report,
+        budget: usize,
     ) -> Result<bool, SolveError> {
         let n3 = q.len();
         // Predictor: K_ff dq_f = -(r_f + K_fc dq_c) at the previous equilibrium.
@@ -822,7 +826,7 @@ impl Solver {
         if trial.iter().any(|v| !v.is_finite()) {
             return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
         }
-        self.newton(trial, fixed, f, report)?;
+        self.newton_within(trial, fixed, f, report, budget)?;
         Ok(self.model == ModelKind::Linear || self.max_relative_rotation_change(q, trial) <= 1.5)
     }
 
