@@ -791,25 +791,25 @@ impl Solver {
         let mut r = vec![0.0; n3];
         self.residual(energy, q, f, fixed, &mut r);
         let dc: Vec<f64> = (0..n3).map(|i| if fixed[i] { trial[i] - q[i] } else { 0.0 }).collect();
-        let mut kdc = vec![0.0; n3];
-        self.k.mul_vec(&dc, &mut kdc);
-        let mut rhs: Vec<f64> = (0..n3).map(|i| if fixed[i] { 0.0 } else { -(r[i] + kdc[i]) }).collect();
-        let mut accurate = vec![0.0; n3];
-        let chained = self.chain.step(&self.krel, &r, Some(&dc), fixed, &mut accurate) == Some(0);
+        let mut rhs = vec![0.0; n3];
+        let chained = self.chain.step(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
         let factored = chained || {
+            // the plain elimination: rhs = -(r_f + K_fc dq_c)
+            self.k.mul_vec(&dc, &mut rhs);
+            for i in 0..n3 {
+                rhs[i] = if fixed[i] { 0.0 } else { -(r[i] + rhs[i]) };
+            }
             let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
             self.k.apply_dirichlet(fixed, scale);
             self.k_fresh = false;
-            self.factor.factor_modified(&self.k).is_ok()
+            self.factor.factor_modified(&self.k).is_ok() && {
+                self.factor.solve_in_place(&mut rhs);
+                true
+            }
         };
         if factored {
             let stable = chained || self.factor.is_positive_definite();
             report.iterations += 1;
-            if chained {
-                rhs = accurate;
-            } else {
-                self.factor.solve_in_place(&mut rhs);
-            }
             let max_rot = (0..self.n).filter(|v| !fixed[3 * v + 2]).map(|v| rhs[3 * v + 2].abs()).fold(0.0, f64::max);
             // A predictor from an indefinite tangent, one that turns vertices
             // by more than a radian, or one the factorisation could not
