@@ -216,57 +216,42 @@ pub fn evaluate(model: ModelKind, rest: &ElementRest, q: &[f64; 6], q0: &[f64; 6
         }
     }
 
-    // Jacobian of s with respect to q.
+    // The element sees positions only through its chord d = p2 - p1, so all
+    // derivatives are taken in the core unknowns c = (theta1, dx, dy, theta2)
+    // and spread to q = (x1, y1, theta1, x2, y2, theta2) after: q_i reads core
+    // entry CORE[i] with sign SIGN[i].
+    const CORE: [usize; 6] = [1, 2, 0, 1, 2, 3];
+    const SIGN: [f64; 6] = [-1.0, -1.0, 1.0, 1.0, 1.0, 1.0];
     let (dx, dy, l) = (k.d.x, k.d.y, k.l);
     let (cx, cy) = (dx / l, dy / l);
     let l2 = l * l;
-    let (gx, gy) = (-dy / l2, dx / l2); // gradient of phi with respect to d = p2 - p1
-    let jac = [
-        [-cx, -cy, 0.0, cx, cy, 0.0],
-        [gx, gy, 1.0, -gx, -gy, 0.0],
-        [gx, gy, 0.0, -gx, -gy, 1.0],
-    ];
-
-    let mut grad = Vec6::zeros();
-    for i in 0..6 {
-        grad[i] = (0..3).map(|s| jac[s][i] * us[s]).sum();
-    }
-    // hess = J^T U_ss J, through M = U_ss J.
-    let mut m = [[0.0; 6]; 3];
-    for s in 0..3 {
-        for i in 0..6 {
-            m[s][i] = uss[s][0] * jac[0][i] + uss[s][1] * jac[1][i] + uss[s][2] * jac[2][i];
+    let (gx, gy) = (-dy / l2, dx / l2); // gradient of phi with respect to d
+    // Jacobian of s = (l, tb1, tb2) with respect to c.
+    let jac = [[0.0, cx, cy, 0.0], [1.0, -gx, -gy, 0.0], [0.0, -gx, -gy, 1.0]];
+    let gc: [f64; 4] = std::array::from_fn(|a| jac[0][a] * us[0] + jac[1][a] * us[1] + jac[2][a] * us[2]);
+    // hc = J^T U_ss J, through M = U_ss J.
+    let m: [[f64; 4]; 3] =
+        std::array::from_fn(|s| std::array::from_fn(|a| uss[s][0] * jac[0][a] + uss[s][1] * jac[1][a] + uss[s][2] * jac[2][a]));
+    let mut hc = [[0.0; 4]; 4];
+    for a in 0..4 {
+        for b in a..4 {
+            hc[a][b] = jac[0][a] * m[0][b] + jac[1][a] * m[1][b] + jac[2][a] * m[2][b];
         }
     }
-    let mut hess = Mat6::zeros();
-    for i in 0..6 {
-        for j in i..6 {
-            hess[(i, j)] = jac[0][i] * m[0][j] + jac[1][i] * m[1][j] + jac[2][i] * m[2][j];
-        }
-    }
-
-    // Geometric terms: second derivatives of l and phi with respect to d.
-    // d2l/dd2 = (I - c c^T) / l; d2phi/dd2 = [[2 dx dy, dy^2 - dx^2], [dy^2 - dx^2, -2 dx dy]] / l^4;
-    // both tb have d2tb/dd2 = -d2phi/dd2.
+    // Geometric terms on the chord: d2l/dd2 = (I - c c^T) / l and
+    // d2phi/dd2 = [[2 dx dy, dy^2 - dx^2], [dy^2 - dx^2, -2 dx dy]] / l^4,
+    // both tb having d2tb/dd2 = -d2phi/dd2.
     let l4 = l2 * l2;
-    let hl = [[(1.0 - cx * cx) / l, -cx * cy / l], [-cx * cy / l, (1.0 - cy * cy) / l]];
-    let hphi = [[2.0 * dx * dy / l4, (dy * dy - dx * dx) / l4], [(dy * dy - dx * dx) / l4, -2.0 * dx * dy / l4]];
     let wtb = us[1] + us[2];
-    let pos = [0usize, 1, 3, 4];
-    for (a, &i) in pos.iter().enumerate() {
-        for (b, &j) in pos.iter().enumerate() {
-            if j < i {
-                continue;
-            }
-            let sign = if (a < 2) == (b < 2) { 1.0 } else { -1.0 };
-            let h = us[0] * hl[a % 2][b % 2] - wtb * hphi[a % 2][b % 2];
-            hess[(i, j)] += sign * h;
+    hc[1][1] += us[0] * (1.0 - cx * cx) / l - wtb * 2.0 * dx * dy / l4;
+    hc[1][2] += -us[0] * cx * cy / l - wtb * (dy * dy - dx * dx) / l4;
+    hc[2][2] += us[0] * (1.0 - cy * cy) / l + wtb * 2.0 * dx * dy / l4;
+    for a in 0..4 {
+        for b in 0..a {
+            hc[a][b] = hc[b][a];
         }
     }
-    for i in 0..6 {
-        for j in 0..i {
-            hess[(i, j)] = hess[(j, i)];
-        }
-    }
+    let grad = Vec6::from_fn(|i, _| SIGN[i] * gc[CORE[i]]);
+    let hess = Mat6::from_fn(|i, j| SIGN[i] * SIGN[j] * hc[CORE[i]][CORE[j]]);
     Evaluation { energy, grad, hess }
 }
