@@ -93,13 +93,14 @@ fn a_move_is_a_prescribed_position_and_counts_multiply() {
     let c = &a.problem().constraints;
     assert!((c.get(39, Dof::X).unwrap() - (195.0 + 10.0 * step)).abs() < 1e-12);
     assert_eq!(c.get(39, Dof::Y), Some(step));
-    // The tip left the canvas: the view was fitted again, and the step (a
-    // cell's width) changed with it.
-    let step2 = a.viewport().unwrap().cell_width();
-    assert!(step2 > step);
+    // The tip left the canvas: the view followed it at the same zoom, so a
+    // step is still one cell of the same width.
+    let vp = a.viewport().unwrap();
+    assert!(vp.world_to_cell(a.state().point(39)).is_some(), "the view follows the tip");
+    assert_eq!(vp.cell_width(), step);
     drive(&mut a, keys("2J"));
     let y = a.problem().constraints.get(39, Dof::Y).unwrap();
-    assert!((y - (step - 16.0 * step2)).abs() < 1e-12, "J is 8 steps, twice");
+    assert!((y - (step - 16.0 * step)).abs() < 1e-12, "J is 8 steps, twice");
     // The clamp at vertex 0 holds.
     assert_eq!(a.state().point(0), flexcurve::model::Point::new(0.0, 0.0));
     assert_eq!(a.state().theta(0), 0.0);
@@ -330,13 +331,26 @@ fn esc_typed_just_before_a_key_still_counts_as_both() {
     assert_eq!(a.mode(), &Mode::ConfirmQuit);
 }
 
+/// Moved off the canvas again and again, the vertex is followed at the same
+/// zoom: every step stays one cell long (a fit would zoom out each time and
+/// make each step longer than the last), and `f` still fits the curve.
 #[test]
 fn the_view_follows_a_vertex_moved_off_the_canvas() {
     let mut a = default_app();
-    drive(&mut a, keys("40K"));
+    drive(&mut a, vec![]); // lays the canvas out
+    let step = a.viewport().unwrap().cell_width();
+    let y0 = a.state().point(39).y;
+    for k in 1..=5 {
+        drive(&mut a, keys("40K"));
+        let vp = a.viewport().unwrap();
+        assert!(vp.world_to_cell(a.state().point(39)).is_some(), "the view follows the tip");
+        assert_eq!(vp.cell_width(), step);
+        let y = a.problem().constraints.get(39, Dof::Y).unwrap_or_else(|| panic!("after {k}: {:?}", a.message()));
+        assert!((y - (y0 + 320.0 * k as f64 * step)).abs() < 1e-9, "after {k}: {y}");
+    }
+    drive(&mut a, keys("f"));
     let vp = a.viewport().unwrap();
-    assert!(vp.world_to_cell(a.state().point(39)).is_some(), "the view was fitted again");
-    assert!(vp.world_to_cell(a.state().point(0)).is_some());
+    assert!(vp.world_to_cell(a.state().point(0)).is_some() && vp.world_to_cell(a.state().point(39)).is_some());
 }
 
 #[test]

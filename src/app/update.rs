@@ -195,7 +195,7 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
         Action::ZoomOutAt { col, row } => app.zoom_at(col, row, 1.0 / ZOOM_STEP),
     }
     if app.selected != selected && !matches!(action, Action::MousePress { .. }) {
-        app.keep_in_view(false);
+        app.keep_in_view();
     }
 }
 
@@ -439,22 +439,33 @@ impl App {
         let v = self.selected;
         let p = self.state.point(v);
         self.move_vertex_to(v, Point::new(p.x + cells_x * step, p.y + cells_y * step), true);
-        self.keep_in_view(true);
+        self.keep_in_view();
     }
 
     /// After a keyboard edit or selection: if the selected vertex left the
-    /// canvas, fit the curve (after an edit) or centre the view on the
-    /// vertex (after a selection, keeping the zoom).
-    fn keep_in_view(&mut self, edited: bool) {
+    /// canvas, scroll the view to bring it back a tenth of the canvas inside
+    /// the edge it crossed, keeping the zoom: a step stays one cell long
+    /// however far the vertex is taken (a fit here would zoom out and make
+    /// every further step longer). `f` fits the curve.
+    fn keep_in_view(&mut self) {
         let Some(vp) = self.viewport() else { return };
         let p = self.state.point(self.selected);
-        if vp.world_to_cell(p).is_none() {
-            if edited {
-                self.view = self.fitted_view();
-            } else {
-                self.view.center = p;
-            }
+        if vp.world_to_cell(p).is_some() {
+            return;
         }
+        // along each axis it is off, to a tenth of the canvas inside
+        let scroll = |v: f64, [lo, hi]: [f64; 2]| -> f64 {
+            let m = 0.1 * (hi - lo);
+            if v < lo {
+                v - (lo + m)
+            } else if v > hi {
+                v - (hi - m)
+            } else {
+                0.0
+            }
+        };
+        self.view.center.x += scroll(p.x, vp.x_bounds());
+        self.view.center.y += scroll(p.y, vp.y_bounds());
     }
 
     fn move_vertex_to(&mut self, v: usize, to: Point, record_undo: bool) -> bool {
@@ -469,7 +480,7 @@ impl App {
         let mut e = self.current_edit();
         e.constraints.set(v, Dof::Theta, self.state.theta(v) + angle);
         self.apply_edit(e, &format!("rotate vertex {v}"));
-        self.keep_in_view(true);
+        self.keep_in_view();
     }
 
     fn add_moment(&mut self, moment: f64) {
@@ -481,7 +492,7 @@ impl App {
         }
         e.loads.retain(|l| l.moment.abs() > 1e-12 * moment.abs() || l.force != Vector::zeros());
         self.apply_edit(e, &format!("moment on vertex {v}"));
-        self.keep_in_view(true);
+        self.keep_in_view();
     }
 
     /// Pins the dofs at their current values, or, if they are all pinned
