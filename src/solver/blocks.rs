@@ -40,10 +40,11 @@ impl BlockTridiag {
     }
 
     pub fn fill_zero(&mut self) {
-        self.diag.iter_mut().for_each(|m| m.fill(0.0));
-        self.lower.iter_mut().for_each(|m| m.fill(0.0));
+        // whole blocks stored (one pass over the slice), not a fill per block
+        self.diag.iter_mut().for_each(|m| *m = Matrix3::zeros());
+        self.lower.iter_mut().for_each(|m| *m = Matrix3::zeros());
         if let Some(c) = self.corner.as_mut() {
-            c.fill(0.0);
+            *c = Matrix3::zeros();
         }
     }
 

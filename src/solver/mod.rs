@@ -840,8 +840,10 @@ impl Solver {
         let mut worst: f64 = 0.0;
         for ((e, &(i, j)), q0) in self.elements.iter().zip(&self.pairs).zip(&self.rest_local) {
             let (qa, qb) = (local_q(q0, a, i, j), local_q(q0, b, i, j));
-            let (la, lb) = (qa[3].hypot(qa[4]), qb[3].hypot(qb[4]));
-            let dd = (qb[3] - qa[3]).hypot(qb[4] - qa[4]);
+            // (chords are of the curve's scale: no need for hypot's care)
+            let norm = |x: f64, y: f64| (x * x + y * y).sqrt();
+            let (la, lb) = (norm(qa[3], qa[4]), norm(qb[3], qb[4]));
+            let dd = norm(qb[3] - qa[3], qb[4] - qa[4]);
             let chord_turn = std::f64::consts::FRAC_PI_2 * dd / la.min(lb);
             let bound = (qb[2] - qa[2]).abs().max((qb[5] - qa[5]).abs()) * 2.0 + 2.0 * chord_turn;
             if bound < 0.5 {
