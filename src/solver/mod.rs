@@ -874,10 +874,11 @@ impl Solver {
         let mut work = vec![0.0; n3];
         // Whether the inertia at the latest factorisation is known, and a
         // direction of negative curvature if it was indefinite.
-        // The inertia of a nearby equilibrium says nothing about this one (a
-        // straight rod pushed toward its clamp is a saddle reached by a
-        // perfectly stable linear predictor), so every converged point is
-        // factored once.
+        // The inertia of the equilibrium a solve starts from says nothing
+        // about the one it ends on (a straight rod pushed toward its clamp is
+        // a saddle reached by a perfectly stable linear predictor), so
+        // convergence is accepted only on the inertia of a factorisation made
+        // here, at the last iterate (one Newton step from the point).
         let mut inertia_known = false;
         let mut negative_dir: Option<Vec<f64>> = None;
         let mut escapes_here = 0;
