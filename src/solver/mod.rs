@@ -740,8 +740,11 @@ impl Solver {
             }
             report.substeps += 1;
             // On a sub-step this small the path has a limit point (a snap):
-            // the equilibrium beyond may be far, so Newton gets longer.
-            let budget = if dt <= dt_cap / 64.0 { 10 * self.options.max_iterations } else { self.options.max_iterations };
+            // the equilibrium beyond may be far, so Newton gets longer, on
+            // the first few such sizes only (a motion that cannot be followed
+            // at all should fail in about the time it did).
+            let snap = dt <= dt_cap / 64.0 && dt > dt_cap / 1024.0;
+            let budget = if snap { 10 * self.options.max_iterations } else { self.options.max_iterations };
             match self.substep(q, &mut trial, fixed, f, report, budget) {
                 // A jump that persists on a tiny sub-step is a snap (a limit
                 // point of the prescribed path, as when a twisted rod throws a
