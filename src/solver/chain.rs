@@ -67,6 +67,15 @@ struct Row {
     g: f64,
 }
 
+impl Row {
+    /// The chain dofs the row's `C_N` holds a one at: its component of the
+    /// chords it covers (on a curve of `n` vertices).
+    fn chords(&self, n: usize) -> impl Iterator<Item = usize> + use<> {
+        let comp = self.comp;
+        (0..self.upto.min(n)).map(move |e| 3 * e + 1 + comp)
+    }
+}
+
 /// Working storage of the chain solve.
 #[derive(Clone, Debug, Default)]
 pub struct ChainSolve {
@@ -157,12 +166,15 @@ impl ChainSolve {
         let scale = krel.max_diag().max(f64::MIN_POSITIVE);
         self.factor.factor_masked(krel, &zfixed, scale).ok()?;
         let factor = &self.factor;
-        let solve = |mut x: Vec<f64>| -> Vec<f64> {
+        let clear_fixed = |x: &mut [f64]| {
             for i in 0..n3 {
                 if zfixed[i] {
                     x[i] = 0.0;
                 }
             }
+        };
+        let solve = |mut x: Vec<f64>| -> Vec<f64> {
+            clear_fixed(&mut x);
             factor.solve_in_place(&mut x);
             x
         };
@@ -183,17 +195,13 @@ impl ChainSolve {
         let zrows: Vec<usize> = (0..rows.len()).filter(|&c| rows[c].upto > 0).collect();
         for &c in &zrows {
             let mut col = vec![0.0; n3];
-            for e in 0..rows[c].upto.min(n) {
-                col[3 * e + 1 + rows[c].comp] = 1.0;
+            for i in rows[c].chords(n) {
+                col[i] = 1.0;
             }
             cols.push(col);
         }
         for col in cols.iter_mut() {
-            for i in 0..n3 {
-                if zfixed[i] {
-                    col[i] = 0.0;
-                }
-            }
+            clear_fixed(col);
         }
         {
             let mut views: Vec<&mut [f64]> = cols.iter_mut().map(|c| c.as_mut_slice()).collect();
@@ -206,7 +214,7 @@ impl ChainSolve {
         for &c in &zrows {
             zcols[c] = cols.next();
         }
-        let row_dot = |row: &Row, x: &[f64]| -> f64 { (0..row.upto.min(n)).map(|e| x[3 * e + 1 + row.comp]).sum() };
+        let row_dot = |row: &Row, x: &[f64]| -> f64 { row.chords(n).map(|i| x[i]).sum() };
 
         // The dense system: unknowns [base x, base y, released?, multipliers].
         let nr = 2 + usize::from(released.is_some());
@@ -321,8 +329,8 @@ impl ChainSolve {
             let mut rg = vec![0.0; nc];
             for (c, row) in rows.iter().enumerate() {
                 let l = u[nr + c];
-                for e in 0..row.upto.min(n) {
-                    rho[3 * e + 1 + row.comp] += l;
+                for i in row.chords(n) {
+                    rho[i] += l;
                 }
                 let base = if row.base { u[row.comp] } else { 0.0 };
                 if row.base {
