@@ -102,10 +102,7 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
     }
     // Bare factorisation + solve of the tangent at the last equilibrium.
     let mut k = solver.tangent(state.as_slice());
-    let mut fixed = vec![false; 3 * n];
-    for c in cons.iter() {
-        fixed[3 * c.vertex + c.dof.offset()] = true;
-    }
+    let fixed = cons.fixed_mask(n);
     let scale = k.max_diag();
     k.apply_dirichlet(&fixed, scale);
     let mut factor = Factor::default();

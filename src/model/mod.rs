@@ -208,6 +208,14 @@ pub struct Constraint {
     pub value: f64,
 }
 
+impl Constraint {
+    /// Where the prescribed dof stands in a state's unknowns
+    /// (`x, y, theta` per vertex).
+    pub fn index(&self) -> usize {
+        3 * self.vertex + self.dof.offset()
+    }
+}
+
 /// A set of prescribed dofs, at most one value per dof, kept sorted by
 /// `(vertex, dof)` so that iteration order (and so output) is deterministic.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -266,6 +274,16 @@ impl Constraints {
 
     pub fn iter(&self) -> impl Iterator<Item = &Constraint> {
         self.items.iter()
+    }
+
+    /// Which of the `3 * count` unknowns of a curve of `count` vertices are
+    /// prescribed (constraints must fit the count: see `validate`).
+    pub fn fixed_mask(&self, count: usize) -> Vec<bool> {
+        let mut fixed = vec![false; 3 * count];
+        for c in &self.items {
+            fixed[c.index()] = true;
+        }
+        fixed
     }
 
     pub fn len(&self) -> usize {

@@ -186,7 +186,7 @@ pub struct Solver {
     cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
     k: BlockTridiag,
     factor: Factor,
-    /// The tangent in chain coordinates ([`chain`]), its working copy and factor.
+    /// The tangent in chain coordinates ([`chain`]), and the solve that uses it.
     krel: BlockTridiag,
     chain: chain::ChainSolve,
     grad: Vec<f64>,
@@ -320,15 +320,9 @@ impl Solver {
     /// `Err` names a vertex where the restricted tangent is singular (for
     /// example when a rigid motion is left free).
     pub fn negative_eigenvalues(&mut self, state: &State, constraints: &Constraints) -> Result<usize, blocks::SingularBlock> {
-        let mut fixed = vec![false; 3 * self.n];
-        for c in constraints.iter() {
-            fixed[3 * c.vertex + c.dof.offset()] = true;
-        }
+        let fixed = constraints.fixed_mask(self.n);
         self.assemble(&self.displacements(state.as_slice()), true);
-        let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
-        self.k.apply_dirichlet(&fixed, scale);
-        self.k_fresh = false;
-        self.factor.factor(&self.k)?;
+        self.factor_eliminated(&fixed, false)?;
         Ok(self.factor.negative)
     }
 
@@ -440,6 +434,17 @@ impl Solver {
         }
     }
 
+    /// The plain elimination: factors the tangent `k` in absolute coordinates
+    /// with the `fixed` dofs' rows and columns replaced by a scaled identity
+    /// (`k` is no longer the fresh assembly after this), with modified pivots
+    /// if `modify` (see [`Factor::factor_modified`]).
+    fn factor_eliminated(&mut self, fixed: &[bool], modify: bool) -> Result<(), blocks::SingularBlock> {
+        let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
+        self.k.apply_dirichlet(fixed, scale);
+        self.k_fresh = false;
+        if modify { self.factor.factor_modified(&self.k) } else { self.factor.factor(&self.k) }
+    }
+
     /// Residual `grad - f` on free dofs into `r` (zero on fixed ones) after
     /// an assembly, with the convergence test.
     fn residual(&self, energy: f64, q: &[f64], f: &[f64], fixed: &[bool], r: &mut [f64]) -> Residual {
@@ -464,8 +469,7 @@ impl Solver {
                 continue;
             }
             // The floor's cheap part first; the tangent's only past it.
-            let atol = 16.0 * f64::EPSILON * self.force_scale;
-            if a <= tol * scale + 8.0 * atol {
+            if a <= tol * scale + 8.0 * self.force_floor() {
                 continue;
             }
             let floor = self.round_off_floor(i, q);
@@ -488,7 +492,7 @@ impl Solver {
     /// elements see positions only through chords rebuilt from
     /// displacements, or the rotation).
     fn round_off_floor(&self, i: usize, u: &[f64]) -> f64 {
-        let atol = 16.0 * f64::EPSILON * self.force_scale;
+        let atol = self.force_floor();
         if !self.k_fresh {
             return atol;
         }
@@ -500,6 +504,11 @@ impl Solver {
             if c == 2 { at(j).abs() } else { (at(j) - at(3 * v + c)).abs() + u[j].abs() }
         };
         atol + f64::EPSILON * self.k.abs_row_dot(i, m)
+    }
+
+    /// The part of [`Solver::round_off_floor`] common to every dof.
+    fn force_floor(&self) -> f64 {
+        16.0 * f64::EPSILON * self.force_scale
     }
 
     /// Solves `problem` from its rest state with zero initial loads.
@@ -530,7 +539,7 @@ impl Solver {
         let mut fixed = vec![false; 3 * n];
         let mut target = q.clone();
         for c in step.constraints.iter() {
-            let i = 3 * c.vertex + c.dof.offset();
+            let i = c.index();
             fixed[i] = true;
             target[i] = c.value - self.rest_q[i];
         }
@@ -574,7 +583,7 @@ impl Solver {
             }
         }
         for c in step.constraints.iter() {
-            abs[3 * c.vertex + c.dof.offset()] = c.value;
+            abs[c.index()] = c.value;
         }
         let state = State::from_vec(abs).map_err(|_| SolveError::NotConverged {
             iterations: report.iterations,
@@ -802,10 +811,7 @@ impl Solver {
             for i in 0..n3 {
                 rhs[i] = if fixed[i] { 0.0 } else { -(r[i] + rhs[i]) };
             }
-            let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
-            self.k.apply_dirichlet(fixed, scale);
-            self.k_fresh = false;
-            self.factor.factor_modified(&self.k).is_ok() && {
+            self.factor_eliminated(fixed, true).is_ok() && {
                 self.factor.solve_in_place(&mut rhs);
                 true
             }
@@ -921,11 +927,8 @@ impl Solver {
             // definite; else the plain elimination with modified pivots,
             // which also gives directions of negative curvature.
             let chained = self.chain.step(&self.krel, &r, None, fixed, &mut step) == Some(0);
-            let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
             let ok = chained || {
-                self.k.apply_dirichlet(fixed, scale);
-                self.k_fresh = false;
-                let ok = self.factor.factor_modified(&self.k).is_ok();
+                let ok = self.factor_eliminated(fixed, true).is_ok();
                 if ok && !self.factor.is_positive_definite() {
                     negative_dir = self.factor.negative_direction();
                 }
@@ -958,6 +961,7 @@ impl Solver {
             let exact = ok && negative_dir.is_none();
             if !ok && !chained {
                 // Singular pivots: shift the diagonal until it factors.
+                let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
                 let mut shift = 1e-8;
                 loop {
                     if shift > 1e8 {
@@ -996,6 +1000,7 @@ impl Solver {
             if step.iter().any(|v| !v.is_finite()) {
                 // The factorisation broke down (overflow): fall back to a
                 // scaled steepest descent step.
+                let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
                 for i in 0..n3 {
                     step[i] = if fixed[i] { 0.0 } else { -r[i] / scale };
                 }
@@ -1167,10 +1172,7 @@ impl Solver {
             // Predictor.
             let energy = self.assemble(q, true);
             self.residual(energy, q, &loads(lambda), fixed, &mut r);
-            let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
-            self.k.apply_dirichlet(fixed, scale);
-            self.k_fresh = false;
-            if self.factor.factor(&self.k).is_err() {
+            if self.factor_eliminated(fixed, false).is_err() {
                 radius *= 0.5;
                 continue;
             }
@@ -1199,10 +1201,7 @@ impl Solver {
                     ok = true;
                     break;
                 }
-                let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
-                self.k.apply_dirichlet(fixed, scale);
-            self.k_fresh = false;
-                if self.factor.factor(&self.k).is_err() {
+                if self.factor_eliminated(fixed, false).is_err() {
                     break;
                 }
                 report.iterations += 1;
