@@ -8,6 +8,7 @@ use std::time::{Duration, Instant};
 
 use crate::model::{Constraints, Curve, Dof, Material, ModelKind, Point, State};
 use crate::solver::blocks::Factor;
+use crate::solver::chain::ChainFactor;
 use crate::solver::{SolveError, Solver, Step};
 
 /// Figures of one case.
@@ -22,10 +23,13 @@ pub struct DragFigures {
     pub iterations: f64,
     /// Median time of one iteration (step time / iterations).
     pub iteration: Duration,
-    /// Median time of one assembly of forces and tangent.
+    /// Median time of one assembly of forces and chain tangent.
     pub assembly: Duration,
     /// Median time of one bare block factorisation + solve.
     pub factor_solve: Duration,
+    /// Median time of one factorisation + solve of the chain tangent (the
+    /// matrix a Newton iteration factors, see [`crate::solver::chain`]).
+    pub chain_factor_solve: Duration,
     /// Median time of one faer sparse Cholesky (analysis included) + solve.
     pub faer_factor_solve: Option<Duration>,
 }
@@ -93,11 +97,11 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
             per_iter.push(dt / eq.report.iterations.max(1) as u32);
         }
     }
-    // One assembly (forces and tangent) alone, at the last equilibrium.
+    // One assembly (forces and chain tangent) alone, at the last equilibrium.
     let mut asm = Vec::new();
     for _ in 0..steps.max(3) {
         let t0 = Instant::now();
-        std::hint::black_box(solver.tangent(state.as_slice()));
+        std::hint::black_box(solver.assemble_tangent(state.as_slice()));
         asm.push(t0.elapsed());
     }
     // Bare factorisation + solve of the tangent at the last equilibrium.
@@ -117,6 +121,29 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
         std::hint::black_box(&x);
     }
     let faer_fs = faer_factor_solve(&k, &rhs, steps.max(3));
+    // The same for the chain tangent, masked as a Newton iteration masks it:
+    // held rotations, an open curve's missing last chord, a closed curve's
+    // released theta_0.
+    let kc = solver.chain_tangent(state.as_slice());
+    let mut zfixed: Vec<bool> = (0..3 * n).map(|i| i % 3 == 0 && fixed[i + 2]).collect();
+    if closed {
+        zfixed[0] = true;
+    } else {
+        zfixed[3 * n - 2] = true;
+        zfixed[3 * n - 1] = true;
+    }
+    let zrhs: Vec<f64> = (0..3 * n).map(|i| if zfixed[i] { 0.0 } else { 1e-3 * ((i % 7) as f64 - 3.0) }).collect();
+    let scale = kc.max_diag();
+    let mut chain = ChainFactor::default();
+    let mut cfs = Vec::new();
+    for _ in 0..steps.max(3) {
+        let mut x = zrhs.clone();
+        let t0 = Instant::now();
+        chain.factor_masked(&kc, &zfixed, scale).map_err(|_| SolveError::Singular { vertex: 0 })?;
+        chain.solve_in_place(&mut x);
+        cfs.push(t0.elapsed());
+        std::hint::black_box(&x);
+    }
     Ok(DragFigures {
         vertices: n,
         closed,
@@ -125,6 +152,7 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
         iterations: median_f(iters),
         iteration: median(per_iter),
         factor_solve: median(fs),
+        chain_factor_solve: median(cfs),
         assembly: median(asm),
         faer_factor_solve: faer_fs,
     })

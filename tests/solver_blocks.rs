@@ -6,7 +6,8 @@
 mod support;
 
 use flexcurve::solver::blocks::{BlockTridiag, Factor};
-use nalgebra::{DMatrix, DVector, Matrix3};
+use flexcurve::solver::chain::{ChainFactor, ChainFactorError, ChainTangent};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use support::Rng;
 
 fn random_block(rng: &mut Rng) -> Matrix3<f64> {
@@ -142,4 +143,116 @@ fn masked_factor_equals_the_factor_of_the_masked_matrix() {
             assert!((x1[i] - x2[i]).abs() <= 1e-12 * (1.0 + x1[i].abs()), "case {case}: x[{i}]");
         }
     }
+}
+
+/// A random chain tangent: symmetric diagonal blocks with a shift, links
+/// and, closed, a corner.
+fn random_chain(rng: &mut Rng, n: usize, closed: bool, shift: f64) -> ChainTangent {
+    let mut k = ChainTangent::zeros(n, closed);
+    for d in k.diag.iter_mut() {
+        let a = random_block(rng);
+        *d = a + a.transpose() + Matrix3::identity() * shift;
+    }
+    for l in k.link.iter_mut() {
+        *l = Vector3::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+    }
+    if let Some(c) = k.corner.as_mut() {
+        *c = Vector3::from_fn(|_, _| rng.uniform(-1.0, 1.0));
+    }
+    k
+}
+
+/// The dense matrix of a chain tangent with masked rows and columns replaced
+/// by `scale` times the identity, built entry by entry from the definition
+/// (row `theta_{v+1}` couples with the block of `v` through `link[v]`).
+fn dense_chain(k: &ChainTangent, fixed: &[bool], scale: f64) -> DMatrix<f64> {
+    let n = k.n();
+    let mut m = DMatrix::zeros(3 * n, 3 * n);
+    for v in 0..n {
+        for i in 0..3 {
+            for j in 0..3 {
+                m[(3 * v + i, 3 * v + j)] = k.diag[v][(i, j)];
+            }
+        }
+        let coupled = if v + 1 < n { Some((3 * (v + 1), k.link[v])) } else { k.corner.map(|c| (0, c)) };
+        if let Some((row, c)) = coupled {
+            for j in 0..3 {
+                m[(row, 3 * v + j)] += c[j];
+                m[(3 * v + j, row)] += c[j];
+            }
+        }
+    }
+    for i in 0..3 * n {
+        if fixed[i] {
+            for j in 0..3 * n {
+                m[(i, j)] = 0.0;
+                m[(j, i)] = 0.0;
+            }
+            m[(i, i)] = scale;
+        }
+    }
+    m
+}
+
+/// The chain factorisation (a 3x3 pivot and a rank-one link per vertex)
+/// against nalgebra's dense LU and symmetric eigenvalues: solutions of
+/// several right-hand sides, inertia, the product, and the general block
+/// pattern it converts to; open and closed (cycle opened by masking
+/// `theta_0`), definite and indefinite, random masks.
+#[test]
+fn chain_factor_solves_and_counts_inertia_like_a_dense_reference() {
+    let mut rng = Rng::new(11);
+    let mut checked = (0, 0);
+    for case in 0..400 {
+        let closed = case % 2 == 1;
+        let n = 2 + case % 11;
+        let shift = if case % 3 == 0 { 12.0 } else { rng.uniform(-2.0, 2.0) };
+        let k = random_chain(&mut rng, n, closed, shift);
+        let mut fixed: Vec<bool> = (0..3 * n).map(|_| rng.uniform(0.0, 1.0) < 0.25).collect();
+        // the product and the block pattern, unmasked
+        let none = vec![false; 3 * n];
+        let full = dense_chain(&k, &none, 1.0);
+        let x: Vec<f64> = (0..3 * n).map(|_| rng.uniform(-1.0, 1.0)).collect();
+        let mut kx = vec![0.0; 3 * n];
+        k.mul_vec(&x, &mut kx);
+        let prod = &full * DVector::from_vec(x.clone());
+        let blocks = dense(&k.to_blocks());
+        for i in 0..3 * n {
+            assert!((kx[i] - prod[i]).abs() < 1e-12, "case {case}: product");
+            for j in 0..3 * n {
+                assert_eq!(blocks[(i, j)], full[(i, j)], "case {case}: block pattern ({i}, {j})");
+            }
+        }
+        let mut f = ChainFactor::default();
+        if closed && case % 7 == 1 {
+            fixed[0] = false;
+            assert_eq!(f.factor_masked(&k, &fixed, 5.0), Err(ChainFactorError::Cycle), "case {case}");
+            continue;
+        }
+        if closed {
+            fixed[0] = true;
+        }
+        let d = dense_chain(&k, &fixed, 5.0);
+        if f.factor_masked(&k, &fixed, 5.0).is_err() {
+            continue; // a singular pivot: no unpivoted factorisation
+        }
+        let cols: Vec<Vec<f64>> =
+            (0..3).map(|_| (0..3 * n).map(|i| if fixed[i] { 0.0 } else { rng.uniform(-1.0, 1.0) }).collect()).collect();
+        let mut xs = cols.clone();
+        {
+            let mut views: Vec<&mut [f64]> = xs.iter_mut().map(|c| c.as_mut_slice()).collect();
+            f.solve_many(&mut views);
+        }
+        let lu = d.clone().lu();
+        for (b, x) in cols.iter().zip(&xs) {
+            let reference = lu.solve(&DVector::from_vec(b.clone())).expect("nonsingular");
+            let err = (DVector::from_vec(x.clone()) - &reference).amax();
+            assert!(err < 1e-8 * reference.amax().max(1.0), "case {case}: solution off by {err}");
+        }
+        let negatives = d.symmetric_eigen().eigenvalues.iter().filter(|&&l| l < 0.0).count();
+        assert_eq!(f.negative, negatives, "case {case}: inertia");
+        checked.0 += 1;
+        checked.1 += usize::from(negatives > 0);
+    }
+    assert!(checked.0 > 200 && checked.1 > 50, "too few cases checked: {checked:?}");
 }

@@ -30,11 +30,13 @@ pub fn run(args: &Args) -> CliResult {
         eprintln!("note: this is a debug build; run `cargo run --release -- bench` for real figures");
     }
     println!("drag step: one vertex moved by half a segment from an equilibrium, solved to convergence");
-    println!("(medians over {} steps; iteration = step time / Newton iterations)", args.steps);
+    println!("(medians over {} steps, in ms; iteration = step time / Newton iterations; f+s = one bare", args.steps);
+    println!(" factorisation + solve of the tangent: absolute 3x3 blocks, the chain tangent a Newton");
+    println!(" iteration factors, and faer's general sparse Cholesky)");
     println!();
     println!(
-        "{:>8} {:>6} {:>10} {:>6} {:>10} {:>13} {:>9} {:>13} {:>12}",
-        "vertices", "curve", "step ms", "iters", "iter ms", "factor+solve", "iter/f+s", "faer f+s ms", "assembly ms"
+        "{:>8} {:>6} {:>9} {:>5} {:>9} {:>9} {:>8} {:>9} {:>10} {:>9} {:>9}",
+        "vertices", "curve", "step ms", "iters", "iter ms", "block f+s", "iter/f+s", "chain f+s", "iter/chain", "faer f+s", "assembly"
     );
     for n in [1_000, 10_000, 100_000].into_iter().filter(|&n| n <= args.max_vertices) {
         for closed in [false, true] {
@@ -46,16 +48,18 @@ pub fn run(args: &Args) -> CliResult {
                     continue;
                 }
             };
-            let ratio = f.iteration.as_secs_f64() / f.factor_solve.as_secs_f64().max(1e-12);
+            let ratio = |d: Duration| f.iteration.as_secs_f64() / d.as_secs_f64().max(1e-12);
             println!(
-                "{:>8} {:>6} {:>10} {:>6.1} {:>10} {:>13} {:>9.2} {:>13} {:>12}",
+                "{:>8} {:>6} {:>9} {:>5.1} {:>9} {:>9} {:>8.2} {:>9} {:>10.2} {:>9} {:>9}",
                 n,
                 if closed { "closed" } else { "open" },
                 ms(f.step),
                 f.iterations,
                 ms(f.iteration),
                 ms(f.factor_solve),
-                ratio,
+                ratio(f.factor_solve),
+                ms(f.chain_factor_solve),
+                ratio(f.chain_factor_solve),
                 f.faer_factor_solve.map(ms).unwrap_or_else(|| "-".into()),
                 ms(f.assembly),
             );

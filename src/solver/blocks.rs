@@ -175,7 +175,7 @@ pub(crate) fn put3(y: &mut [f64], i: usize, v: Vector3<f64>) {
 }
 
 /// Vertices from which several right-hand sides are solved on two threads.
-const PARALLEL_SOLVE: usize = 4096;
+pub(crate) const PARALLEL_SOLVE: usize = 4096;
 
 /// Why a factorisation failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -204,7 +204,7 @@ pub struct Factor {
 /// modified Cholesky in the spirit of Gill and Murray): the factor is then of
 /// a positive definite matrix close to the tangent, whose Newton step is a
 /// descent direction, while the count still reports the true inertia.
-fn invert_pivot(d: &Matrix3<f64>, scale: f64, modify: bool) -> Option<(Matrix3<f64>, usize, Option<Vector3<f64>>)> {
+pub(crate) fn invert_pivot(d: &Matrix3<f64>, scale: f64, modify: bool) -> Option<(Matrix3<f64>, usize, Option<Vector3<f64>>)> {
     // Pivot eigenvalues below this fraction of the block's largest are lost
     // to cancellation in the Schur complements of a long chain; with
     // `modify` they are raised to it, so the factor stays finite.

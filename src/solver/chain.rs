@@ -36,22 +36,226 @@
 //! adds the two closure rows `sum_e d_e = 0` and releases `theta_0`, which
 //! also opens its cycle.
 
-use nalgebra::{DMatrix, DVector, SMatrix};
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use super::blocks::{BlockTridiag, Factor};
+use super::blocks::{BlockTridiag, PARALLEL_SOLVE, invert_pivot, put3, v3};
 
 /// Constraint rows joined through the dense system at most; past this the
 /// caller falls back to the plain elimination.
 pub const MAX_ROWS: usize = 48;
 
-/// Adds the closing element of a closed curve (from vertex `a = n - 1` to
-/// `b = 0`) to the chain tangent.
-pub(crate) fn add_closing_element(krel: &mut BlockTridiag, a: usize, b: usize, h: &SMatrix<f64, 6, 6>) {
-    krel.diag[a] += h.fixed_view::<3, 3>(2, 2);
-    krel.diag[b][(0, 0)] += h[(5, 5)];
-    let c = krel.corner.as_mut().expect("a closing element on a closed curve");
+/// The tangent in chain coordinates. An element joining `a` and `b` reads
+/// only `theta_a`, its chord `d_a` and `theta_b`, so the tangent is, per
+/// vertex, a symmetric 3x3 block over `(theta_v, d_v)`, coupled to the next
+/// vertex only through `theta_{v+1}`: a vector per vertex, not a block.
+/// A closed curve's closing element couples `theta_0` with the last block.
+#[derive(Clone, Debug)]
+pub struct ChainTangent {
+    /// `diag[v]`: the block of `(theta_v, d_v)`.
+    pub diag: Vec<Matrix3<f64>>,
+    /// `link[v]`: the coupling of `theta_{v+1}` with the block of `v`.
+    pub link: Vec<Vector3<f64>>,
+    /// The coupling of `theta_0` with the block of `n - 1` (closed curves).
+    pub corner: Option<Vector3<f64>>,
+}
+
+impl ChainTangent {
+    pub fn zeros(n: usize, closed: bool) -> Self {
+        ChainTangent {
+            diag: vec![Matrix3::zeros(); n],
+            link: vec![Vector3::zeros(); n.saturating_sub(1)],
+            corner: closed.then(Vector3::zeros),
+        }
+    }
+
+    pub fn n(&self) -> usize {
+        self.diag.len()
+    }
+
+    pub fn fill_zero(&mut self) {
+        self.diag.iter_mut().for_each(|m| *m = Matrix3::zeros());
+        self.link.iter_mut().for_each(|m| *m = Vector3::zeros());
+        if let Some(c) = self.corner.as_mut() {
+            *c = Vector3::zeros();
+        }
+    }
+
+    /// Adds the core Hessian `h` (over `(theta_a, d, theta_b)`, see
+    /// [`super::element::CORE`]) of the element joining `a` and `b`: either
+    /// `b = a + 1`, or the closing element `a = n - 1, b = 0`.
+    pub fn add_core(&mut self, a: usize, b: usize, h: &[[f64; 4]; 4]) {
+        add_core_blocks(&mut self.diag[a], h);
+        self.diag[b][(0, 0)] += h[3][3];
+        let link = if b == a + 1 { &mut self.link[a] } else { self.corner.as_mut().expect("a closing element on a closed curve") };
+        *link += Vector3::new(h[3][0], h[3][1], h[3][2]);
+    }
+
+    /// `y = K x`.
+    pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
+        let n = self.n();
+        for v in 0..n {
+            let mut acc = self.diag[v] * v3(x, v);
+            if v + 1 < n {
+                acc += self.link[v] * x[3 * (v + 1)];
+            }
+            if v > 0 {
+                acc.x += self.link[v - 1].dot(&v3(x, v - 1));
+            }
+            if let Some(c) = &self.corner {
+                if v == n - 1 {
+                    acc += c * x[0];
+                }
+                if v == 0 {
+                    acc.x += c.dot(&v3(x, n - 1));
+                }
+            }
+            put3(y, v, acc);
+        }
+    }
+
+    /// Largest absolute diagonal entry.
+    pub fn max_diag(&self) -> f64 {
+        self.diag.iter().flat_map(|d| (0..3).map(move |j| d[(j, j)].abs())).fold(0.0, f64::max)
+    }
+
+    /// The same matrix in the general block pattern (for references).
+    pub fn to_blocks(&self) -> BlockTridiag {
+        let n = self.n();
+        let mut k = BlockTridiag::zeros(n, self.corner.is_some());
+        k.diag.clone_from(&self.diag);
+        for (v, c) in self.link.iter().enumerate() {
+            k.lower[v].set_row(0, &c.transpose());
+        }
+        if let (Some(kc), Some(c)) = (k.corner.as_mut(), &self.corner) {
+            kc.set_column(0, c);
+        }
+        k
+    }
+}
+
+/// `block += h[0..3][0..3]`.
+#[inline]
+pub(crate) fn add_core_blocks(block: &mut Matrix3<f64>, h: &[[f64; 4]; 4]) {
     for i in 0..3 {
-        c[(i, 0)] += h[(2 + i, 5)];
+        for j in 0..3 {
+            block[(i, j)] += h[i][j];
+        }
+    }
+}
+
+/// Why the chain factorisation did not apply.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ChainFactorError {
+    /// A pivot block is singular (to the scale given).
+    Singular { vertex: usize },
+    /// A closed curve's `theta_0` is not masked: its cycle stays closed.
+    Cycle,
+}
+
+/// `L D L^T` of a [`ChainTangent`] whose cycle (if any) the mask opens. Its
+/// unit lower factor has a single nonzero row below each pivot, so one
+/// pivot costs a 3x3 inverse and a rank-one update of one entry, and a solve
+/// a 3x3 product and two 3-term dot products per vertex and right-hand side.
+#[derive(Clone, Debug, Default)]
+pub struct ChainFactor {
+    /// Inverse pivot blocks `D_v^-1`.
+    pinv: Vec<Matrix3<f64>>,
+    /// `l[v] = D_v^-1 c_v`, `c_v` the (masked) link of `theta_{v+1}`.
+    l: Vec<Vector3<f64>>,
+    /// Number of negative eigenvalues of the (masked) matrix.
+    pub negative: usize,
+}
+
+impl ChainFactor {
+    /// Factors `k` with the masked dofs' rows and columns replaced by those
+    /// of `scale` times the identity (`scale` is also the scale of the
+    /// pivots' singularity test). On a closed curve `fixed[0]` (`theta_0`)
+    /// must be set, else [`ChainFactorError::Cycle`].
+    pub fn factor_masked(&mut self, k: &ChainTangent, fixed: &[bool], scale: f64) -> Result<(), ChainFactorError> {
+        let n = k.n();
+        if k.corner.is_some() && !fixed[0] {
+            return Err(ChainFactorError::Cycle);
+        }
+        self.pinv.clear();
+        self.l.clear();
+        self.negative = 0;
+        let mut schur = 0.0;
+        for v in 0..n {
+            let f = [fixed[3 * v], fixed[3 * v + 1], fixed[3 * v + 2]];
+            let mut d = k.diag[v];
+            if f != [false; 3] {
+                for i in 0..3 {
+                    for j in 0..3 {
+                        if f[i] || f[j] {
+                            d[(i, j)] = if i == j { scale } else { 0.0 };
+                        }
+                    }
+                }
+            }
+            d[(0, 0)] -= schur;
+            let (pinv, neg, _) = invert_pivot(&d, scale, false).ok_or(ChainFactorError::Singular { vertex: v })?;
+            self.negative += neg;
+            self.pinv.push(pinv);
+            if v + 1 < n {
+                let mut c = k.link[v];
+                if fixed[3 * (v + 1)] {
+                    c = Vector3::zeros();
+                }
+                for i in 0..3 {
+                    if f[i] {
+                        c[i] = 0.0;
+                    }
+                }
+                let l = pinv * c;
+                schur = c.dot(&l);
+                self.l.push(l);
+            }
+        }
+        Ok(())
+    }
+
+    pub fn is_positive_definite(&self) -> bool {
+        self.negative == 0
+    }
+
+    /// Solves `K x = b` in place for several right-hand sides; on long
+    /// curves the columns split over two threads.
+    pub fn solve_many(&self, xs: &mut [&mut [f64]]) {
+        if xs.len() >= 2 && self.pinv.len() >= PARALLEL_SOLVE {
+            let (a, b) = xs.split_at_mut(xs.len() / 2);
+            std::thread::scope(|scope| {
+                scope.spawn(|| self.solve_columns(b));
+                self.solve_columns(a);
+            });
+        } else {
+            self.solve_columns(xs);
+        }
+    }
+
+    pub fn solve_in_place(&self, x: &mut [f64]) {
+        self.solve_columns(&mut [x]);
+    }
+
+    fn solve_columns(&self, xs: &mut [&mut [f64]]) {
+        let n = self.pinv.len();
+        for x in xs.iter_mut() {
+            // forward, L z = b, then y = D^-1 z
+            let mut prev = 0.0;
+            for v in 0..n {
+                let mut z = v3(x, v);
+                z.x -= prev;
+                if v + 1 < n {
+                    prev = self.l[v].dot(&z);
+                }
+                put3(x, v, self.pinv[v] * z);
+            }
+            // back, x = L^-T y
+            for v in (0..n.saturating_sub(1)).rev() {
+                let next = x[3 * (v + 1)];
+                let xi = v3(x, v) - self.l[v] * next;
+                put3(x, v, xi);
+            }
+        }
     }
 }
 
@@ -79,7 +283,7 @@ impl Row {
 /// Working storage of the chain solve.
 #[derive(Clone, Debug, Default)]
 pub struct ChainSolve {
-    factor: Factor,
+    factor: ChainFactor,
 }
 
 impl ChainSolve {
@@ -90,7 +294,7 @@ impl ChainSolve {
     /// only when it is zero; `None` when this solve does not apply (too many
     /// constraint rows, a singular factor or border), so that the caller
     /// falls back to the plain elimination.
-    pub fn step(&mut self, krel: &BlockTridiag, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64]) -> Option<usize> {
+    pub fn step(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64]) -> Option<usize> {
         let n = krel.n();
         let closed = krel.corner.is_some();
         let n3 = 3 * n;

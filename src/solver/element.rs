@@ -86,20 +86,16 @@ pub struct Modes {
     pub r3: f64,
 }
 
-/// Everything the co-rotational kinematics gives for one configuration.
-struct Kinematics {
-    d: Vector2<f64>,
-    l: f64,
-    tb1: f64,
-    tb2: f64,
-}
-
+/// Co-rotational modes from the core unknowns `c = (theta1, dx, dy, theta2)`,
+/// with the chord length and its square.
 #[inline]
-fn kinematics(rest: &ElementRest, q: &[f64; 6]) -> Kinematics {
-    let d = Vector2::new(q[3] - q[0], q[4] - q[1]);
-    let l = d.norm();
-    let alpha = d.y.atan2(d.x) - rest.phi0;
-    Kinematics { d, l, tb1: wrap_angle(q[2] - alpha), tb2: wrap_angle(q[5] - alpha) }
+fn corotational_modes(rest: &ElementRest, c: &[f64; 4]) -> (Modes, f64, f64) {
+    let (dx, dy) = (c[1], c[2]);
+    let l2 = dx * dx + dy * dy;
+    let alpha = dy.atan2(dx) - rest.phi0;
+    let (tb1, tb2) = (wrap_angle(c[0] - alpha), wrap_angle(c[3] - alpha));
+    let l = l2.sqrt();
+    (Modes { r1: l - rest.l0, r2: tb2 - tb1, r3: tb1 + tb2 }, l, l2)
 }
 
 /// Modes of the linear model, and its constant mode matrix `B` (`r = B u`).
@@ -125,10 +121,7 @@ pub fn modes(model: ModelKind, rest: &ElementRest, q: &[f64; 6], q0: &[f64; 6]) 
             let u: [f64; 6] = std::array::from_fn(|k| q[k] - q0[k]);
             linear_modes(rest, &u).0
         }
-        _ => {
-            let k = kinematics(rest, q);
-            Modes { r1: k.l - rest.l0, r2: k.tb2 - k.tb1, r3: k.tb1 + k.tb2 }
-        }
+        _ => corotational_modes(rest, &core_of(q)).0,
     }
 }
 
@@ -179,63 +172,88 @@ fn mode_derivatives(model: ModelKind, rest: &ElementRest, m: &Modes) -> (f64, [f
 
 /// Energy, internal forces and tangent of one element.
 pub fn evaluate(model: ModelKind, rest: &ElementRest, q: &[f64; 6], q0: &[f64; 6]) -> Evaluation {
+    let c = evaluate_core(model, rest, &core_of(q), &core_of(q0));
+    let grad = Vec6::from_fn(|i, _| SIGN[i] * c.grad[CORE[i]]);
+    let hess = Mat6::from_fn(|i, j| SIGN[i] * SIGN[j] * c.hess[CORE[i]][CORE[j]]);
+    Evaluation { energy: c.energy, grad, hess }
+}
+
+/// The element sees positions only through its chord `d = p2 - p1`, so its
+/// derivatives are taken in the core unknowns `c = (theta1, dx, dy, theta2)`;
+/// `q = (x1, y1, theta1, x2, y2, theta2)` reads core entry `CORE[i]` with
+/// sign `SIGN[i]`.
+pub const CORE: [usize; 6] = [1, 2, 0, 1, 2, 3];
+pub const SIGN: [f64; 6] = [-1.0, -1.0, 1.0, 1.0, 1.0, 1.0];
+
+/// The core unknowns `(theta1, dx, dy, theta2)` of element unknowns `q`.
+#[inline]
+pub fn core_of(q: &[f64; 6]) -> [f64; 4] {
+    [q[2], q[3] - q[0], q[4] - q[1], q[5]]
+}
+
+/// Energy, gradient and Hessian of one element in its core unknowns
+/// `c = (theta1, dx, dy, theta2)` (see [`CORE`]); `c0` are the rest ones.
+#[derive(Clone, Copy, Debug)]
+pub struct CoreEvaluation {
+    pub energy: f64,
+    pub grad: [f64; 4],
+    /// Symmetric, both halves filled.
+    pub hess: [[f64; 4]; 4],
+}
+
+/// [`evaluate`] in the core unknowns: what the assembly uses, a 4x4 Hessian
+/// instead of a 6x6 one.
+#[inline]
+pub fn evaluate_core(model: ModelKind, rest: &ElementRest, c: &[f64; 4], c0: &[f64; 4]) -> CoreEvaluation {
     if model == ModelKind::Linear {
-        let u: [f64; 6] = std::array::from_fn(|k| q[k] - q0[k]);
-        let (m, b) = linear_modes(rest, &u);
+        // r = B (c - c0), B constant (the modes linearised about the rest chord).
+        let u: [f64; 4] = std::array::from_fn(|k| c[k] - c0[k]);
+        let (s, co) = rest.phi0.sin_cos();
+        let (n0x, n0y) = (-s, co);
+        let k = 2.0 / rest.l0;
+        let b = [[0.0, co, s, 0.0], [-1.0, 0.0, 0.0, 1.0], [1.0, -k * n0x, -k * n0y, 1.0]];
+        let r = |row: &[f64; 4]| row.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>();
+        let m = Modes { r1: r(&b[0]), r2: r(&b[1]), r3: r(&b[2]) };
         let (energy, ur, urr) = mode_derivatives(model, rest, &m);
-        let mut grad = Vec6::zeros();
-        let mut hess = Mat6::zeros();
-        for i in 0..6 {
-            grad[i] = (0..3).map(|a| b[a][i] * ur[a]).sum();
-            for j in i..6 {
-                let h: f64 = (0..3).flat_map(|a| (0..3).map(move |c| (a, c))).map(|(a, c)| b[a][i] * urr[a][c] * b[c][j]).sum();
-                hess[(i, j)] = h;
-                hess[(j, i)] = h;
+        let grad = std::array::from_fn(|i| (0..3).map(|a| b[a][i] * ur[a]).sum());
+        let mut hess = [[0.0; 4]; 4];
+        for i in 0..4 {
+            for j in i..4 {
+                let h: f64 = (0..3).flat_map(|a| (0..3).map(move |e| (a, e))).map(|(a, e)| b[a][i] * urr[a][e] * b[e][j]).sum();
+                hess[i][j] = h;
+                hess[j][i] = h;
             }
         }
-        return Evaluation { energy, grad, hess };
+        return CoreEvaluation { energy, grad, hess };
     }
 
-    let k = kinematics(rest, q);
-    let m = Modes { r1: k.l - rest.l0, r2: k.tb2 - k.tb1, r3: k.tb1 + k.tb2 };
+    let (dx, dy) = (c[1], c[2]);
+    let (m, l, l2) = corotational_modes(rest, c);
     let (energy, ur, urr) = mode_derivatives(model, rest, &m);
 
     // From modes r to s = (l, tb1, tb2): r1 = l - l0, r2 = tb2 - tb1, r3 = tb1 + tb2.
-    let t = [[1.0, 0.0, 0.0], [0.0, -1.0, 1.0], [0.0, 1.0, 1.0]];
-    let us: [f64; 3] = std::array::from_fn(|s| (0..3).map(|a| t[a][s] * ur[a]).sum());
-    let mut uss = [[0.0; 3]; 3];
-    for s in 0..3 {
-        for s2 in 0..3 {
-            let mut acc = 0.0;
-            for a in 0..3 {
-                for b in 0..3 {
-                    acc += t[a][s] * urr[a][b] * t[b][s2];
-                }
-            }
-            uss[s][s2] = acc;
-        }
-    }
+    let us = [ur[0], ur[2] - ur[1], ur[1] + ur[2]];
+    // U_ss = T^T U_rr T, T = [[1, 0, 0], [0, -1, 1], [0, 1, 1]] (U_rr symmetric).
+    let (a00, a01, a02) = (urr[0][0], urr[0][1], urr[0][2]);
+    let (a11, a12, a22) = (urr[1][1], urr[1][2], urr[2][2]);
+    let uss = [
+        [a00, a02 - a01, a01 + a02],
+        [a02 - a01, a11 - 2.0 * a12 + a22, a22 - a11],
+        [a01 + a02, a22 - a11, a11 + 2.0 * a12 + a22],
+    ];
 
-    // The element sees positions only through its chord d = p2 - p1, so all
-    // derivatives are taken in the core unknowns c = (theta1, dx, dy, theta2)
-    // and spread to q = (x1, y1, theta1, x2, y2, theta2) after: q_i reads core
-    // entry CORE[i] with sign SIGN[i].
-    const CORE: [usize; 6] = [1, 2, 0, 1, 2, 3];
-    const SIGN: [f64; 6] = [-1.0, -1.0, 1.0, 1.0, 1.0, 1.0];
-    let (dx, dy, l) = (k.d.x, k.d.y, k.l);
     let (cx, cy) = (dx / l, dy / l);
-    let l2 = l * l;
     let (gx, gy) = (-dy / l2, dx / l2); // gradient of phi with respect to d
     // Jacobian of s = (l, tb1, tb2) with respect to c.
     let jac = [[0.0, cx, cy, 0.0], [1.0, -gx, -gy, 0.0], [0.0, -gx, -gy, 1.0]];
-    let gc: [f64; 4] = std::array::from_fn(|a| jac[0][a] * us[0] + jac[1][a] * us[1] + jac[2][a] * us[2]);
-    // hc = J^T U_ss J, through M = U_ss J.
+    let grad: [f64; 4] = std::array::from_fn(|a| jac[0][a] * us[0] + jac[1][a] * us[1] + jac[2][a] * us[2]);
+    // hess = J^T U_ss J, through M = U_ss J.
     let m: [[f64; 4]; 3] =
         std::array::from_fn(|s| std::array::from_fn(|a| uss[s][0] * jac[0][a] + uss[s][1] * jac[1][a] + uss[s][2] * jac[2][a]));
-    let mut hc = [[0.0; 4]; 4];
+    let mut hess = [[0.0; 4]; 4];
     for a in 0..4 {
         for b in a..4 {
-            hc[a][b] = jac[0][a] * m[0][b] + jac[1][a] * m[1][b] + jac[2][a] * m[2][b];
+            hess[a][b] = jac[0][a] * m[0][b] + jac[1][a] * m[1][b] + jac[2][a] * m[2][b];
         }
     }
     // Geometric terms on the chord: d2l/dd2 = (I - c c^T) / l and
@@ -243,15 +261,13 @@ pub fn evaluate(model: ModelKind, rest: &ElementRest, q: &[f64; 6], q0: &[f64; 6
     // both tb having d2tb/dd2 = -d2phi/dd2.
     let l4 = l2 * l2;
     let wtb = us[1] + us[2];
-    hc[1][1] += us[0] * (1.0 - cx * cx) / l - wtb * 2.0 * dx * dy / l4;
-    hc[1][2] += -us[0] * cx * cy / l - wtb * (dy * dy - dx * dx) / l4;
-    hc[2][2] += us[0] * (1.0 - cy * cy) / l + wtb * 2.0 * dx * dy / l4;
+    hess[1][1] += us[0] * (1.0 - cx * cx) / l - wtb * 2.0 * dx * dy / l4;
+    hess[1][2] += -us[0] * cx * cy / l - wtb * (dy * dy - dx * dx) / l4;
+    hess[2][2] += us[0] * (1.0 - cy * cy) / l + wtb * 2.0 * dx * dy / l4;
     for a in 0..4 {
         for b in 0..a {
-            hc[a][b] = hc[b][a];
+            hess[a][b] = hess[b][a];
         }
     }
-    let grad = Vec6::from_fn(|i, _| SIGN[i] * gc[CORE[i]]);
-    let hess = Mat6::from_fn(|i, j| SIGN[i] * SIGN[j] * hc[CORE[i]][CORE[j]]);
-    Evaluation { energy, grad, hess }
+    CoreEvaluation { energy, grad, hess }
 }

@@ -187,14 +187,16 @@ pub struct Solver {
     k: BlockTridiag,
     factor: Factor,
     /// The tangent in chain coordinates ([`chain`]), and the solve that uses it.
-    krel: BlockTridiag,
+    krel: chain::ChainTangent,
     chain: chain::ChainSolve,
     grad: Vec<f64>,
     gabs: Vec<f64>,
-    /// Whether `k` holds the tangent assembled at the latest configuration
-    /// (no constraint applied yet): then the residual floor can be read off it.
+    /// Whether `k` holds the absolute tangent at `fresh_q`, no constraint
+    /// applied yet (it is assembled only when the plain elimination needs it).
     k_fresh: bool,
-    /// The configuration and strain energy of the latest assembly.
+    /// Whether `krel` holds the chain tangent at `fresh_q`.
+    chain_fresh: bool,
+    /// The configuration and strain energy of the latest assembly with a tangent.
     fresh_q: Vec<f64>,
     fresh_energy: f64,
     /// The state the latest solve returned, with the displacements it was
@@ -243,12 +245,13 @@ impl Solver {
             options: SolverOptions::default(),
             cancel: None,
             k: BlockTridiag::zeros(n, curve.is_closed()),
-            krel: BlockTridiag::zeros(n, curve.is_closed()),
+            krel: chain::ChainTangent::zeros(n, curve.is_closed()),
             chain: chain::ChainSolve::default(),
             factor: Factor::default(),
             grad: vec![0.0; 3 * n],
             gabs: vec![0.0; 3 * n],
             k_fresh: false,
+            chain_fresh: false,
             fresh_q: Vec::new(),
             fresh_energy: 0.0,
             last: None,
@@ -312,7 +315,20 @@ impl Solver {
     /// The tangent stiffness (Hessian of the strain energy), unconstrained.
     pub fn tangent(&mut self, q: &[f64]) -> BlockTridiag {
         self.assemble(&self.displacements(q), true);
+        self.absolute_tangent();
         self.k.clone()
+    }
+
+    /// Assembles forces and the chain tangent at `q` as a Newton iteration
+    /// does (for benchmarks); returns the strain energy.
+    pub fn assemble_tangent(&mut self, q: &[f64]) -> f64 {
+        self.assemble(&self.displacements(q), true)
+    }
+
+    /// The tangent stiffness in chain coordinates (see [`chain`]), unconstrained.
+    pub fn chain_tangent(&mut self, q: &[f64]) -> chain::ChainTangent {
+        self.assemble(&self.displacements(q), true);
+        self.krel.clone()
     }
 
     /// Number of negative eigenvalues of the tangent at `state`, restricted to
@@ -355,16 +371,18 @@ impl Solver {
     }
 
     /// Assembles energy, gradient, per-dof force magnitudes and, if asked,
-    /// the tangent at displacements `q`. Returns the strain energy.
+    /// the chain tangent at displacements `q`. Returns the strain energy.
+    /// The absolute tangent waits until the plain elimination asks for it
+    /// ([`Solver::absolute_tangent`]).
     fn assemble(&mut self, q: &[f64], hessian: bool) -> f64 {
         self.grad.iter_mut().for_each(|g| *g = 0.0);
         self.gabs.iter_mut().for_each(|g| *g = 0.0);
         if hessian {
-            self.k.fill_zero();
             self.krel.fill_zero();
+            self.k_fresh = false;
+            self.chain_fresh = true;
         }
-        self.k_fresh = hessian;
-        let closed = self.k.corner.is_some();
+        let closed = self.krel.corner.is_some();
         // Elements joining (e, e + 1); a closed curve's last one closes it.
         let open = if closed { self.elements.len() - 1 } else { self.elements.len() };
         let ctx = RunContext { model: self.model, q, hessian };
@@ -374,45 +392,42 @@ impl Solver {
             // first half's contributions to the vertex they share are merged
             // after.
             let mid = open / 2;
-            let (d1, d2) = self.k.diag.split_at_mut(mid);
-            let (l1, l2) = self.k.lower.split_at_mut(mid);
             let (c1, c2) = self.krel.diag.split_at_mut(mid);
-            let (m1, m2) = self.krel.lower.split_at_mut(mid);
+            let (m1, m2) = self.krel.link.split_at_mut(mid);
             let (g1, g2) = self.grad.split_at_mut(3 * mid);
             let (a1, a2) = self.gabs.split_at_mut(3 * mid);
             let (e1, e2) = self.elements[..open].split_at(mid);
             let (r1, r2) = self.rest_local[..open].split_at(mid);
             let (first, second) = std::thread::scope(|scope| {
-                let h = scope.spawn(|| assemble_run(&ctx, e2, r2, mid, Blocks { diag: d2, lower: l2, cdiag: c2, clower: m2 }, g2, a2));
-                let first = assemble_run(&ctx, e1, r1, 0, Blocks { diag: d1, lower: l1, cdiag: c1, clower: m1 }, g1, a1);
+                let h = scope.spawn(|| assemble_run(&ctx, e2, r2, mid, c2, m2, g2, a2));
+                let first = assemble_run(&ctx, e1, r1, 0, c1, m1, g1, a1);
                 (first, h.join().expect("assembly thread"))
             });
             energy = first.energy + second.energy;
-            self.k.diag[mid] += first.diag_last;
             self.krel.diag[mid][(0, 0)] += first.chain_last;
             for k in 0..3 {
                 self.grad[3 * mid + k] += first.grad_last[k];
                 self.gabs[3 * mid + k] += first.gabs_last[k];
             }
         } else {
-            let blocks = Blocks { diag: &mut self.k.diag, lower: &mut self.k.lower, cdiag: &mut self.krel.diag, clower: &mut self.krel.lower };
-            energy = assemble_run(&ctx, &self.elements[..open], &self.rest_local[..open], 0, blocks, &mut self.grad, &mut self.gabs).energy;
+            let (d, l) = (&mut self.krel.diag, &mut self.krel.link);
+            energy = assemble_run(&ctx, &self.elements[..open], &self.rest_local[..open], 0, d, l, &mut self.grad, &mut self.gabs).energy;
         }
         if closed {
             let (a, b) = self.pairs[open];
             let e = &self.elements[open];
             let q0 = &self.rest_local[open];
-            let ev = element::evaluate(self.model, e, &local_q(q0, q, a, b), q0);
+            let ev = element::evaluate_core(self.model, e, &local_core(q0, q, a, b), &rest_core(q0));
             energy += ev.energy;
             for k in 0..3 {
-                self.grad[3 * a + k] += ev.grad[k];
-                self.grad[3 * b + k] += ev.grad[3 + k];
-                self.gabs[3 * a + k] += ev.grad[k].abs();
-                self.gabs[3 * b + k] += ev.grad[3 + k].abs();
+                let (ga, gb) = (spread(&ev.grad, k), spread(&ev.grad, 3 + k));
+                self.grad[3 * a + k] += ga;
+                self.grad[3 * b + k] += gb;
+                self.gabs[3 * a + k] += ga.abs();
+                self.gabs[3 * b + k] += gb.abs();
             }
             if hessian {
-                self.k.add_element(a, b, &ev.hess);
-                chain::add_closing_element(&mut self.krel, a, b, &ev.hess);
+                self.krel.add_core(a, b, &ev.hess);
             }
         }
         if hessian {
@@ -423,15 +438,33 @@ impl Solver {
         energy
     }
 
-    /// Assembles forces and tangent at `q` unless the latest assembly was
-    /// already there (the equilibrium a solve ended on is where the next one
-    /// starts); returns the strain energy.
+    /// Assembles forces and chain tangent at `q` unless the latest assembly
+    /// was already there (the equilibrium a solve ended on is where the next
+    /// one starts); returns the strain energy.
     fn assemble_cached(&mut self, q: &[f64]) -> f64 {
-        if self.k_fresh && self.fresh_q == q {
+        if self.chain_fresh && self.fresh_q == q {
             self.fresh_energy
         } else {
             self.assemble(q, true)
         }
+    }
+
+    /// Makes `k` the absolute tangent at the latest assembly's configuration
+    /// (no constraint applied), for the plain elimination.
+    fn absolute_tangent(&mut self) {
+        if self.k_fresh {
+            return;
+        }
+        self.k.fill_zero();
+        let u = &self.fresh_q;
+        for ((e, &(a, b)), q0) in self.elements.iter().zip(&self.pairs).zip(&self.rest_local) {
+            let ev = element::evaluate_core(self.model, e, &local_core(q0, u, a, b), &rest_core(q0));
+            let h6 = nalgebra::SMatrix::<f64, 6, 6>::from_fn(|i, j| {
+                element::SIGN[i] * element::SIGN[j] * ev.hess[element::CORE[i]][element::CORE[j]]
+            });
+            self.k.add_element(a, b, &h6);
+        }
+        self.k_fresh = true;
     }
 
     /// The plain elimination: factors the tangent `k` in absolute coordinates
@@ -439,6 +472,7 @@ impl Solver {
     /// (`k` is no longer the fresh assembly after this), with modified pivots
     /// if `modify` (see [`Factor::factor_modified`]).
     fn factor_eliminated(&mut self, fixed: &[bool], modify: bool) -> Result<(), blocks::SingularBlock> {
+        self.absolute_tangent();
         let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
         self.k.apply_dirichlet(fixed, scale);
         self.k_fresh = false;
@@ -452,6 +486,8 @@ impl Solver {
         let mut max_abs: f64 = 0.0;
         let mut converged = true;
         let mut near = true;
+        // the floors of the latest vertex that needed them
+        let mut floors: Option<(usize, [f64; 3])> = None;
         for i in 0..r.len() {
             if fixed[i] {
                 r[i] = 0.0;
@@ -472,7 +508,11 @@ impl Solver {
             if a <= tol * scale + 8.0 * self.force_floor() {
                 continue;
             }
-            let floor = self.round_off_floor(i, q);
+            let v = i / 3;
+            if floors.is_none_or(|(w, _)| w != v) {
+                floors = Some((v, self.round_off_floor(v, q)));
+            }
+            let floor = floors.map_or(0.0, |(_, f)| f[i % 3]);
             if a > tol * scale + 8.0 * floor {
                 converged = false;
                 if a > 1e-7 * scale + 64.0 * floor {
@@ -484,26 +524,39 @@ impl Solver {
         Residual { potential, max_abs, converged, near }
     }
 
-    /// The force on dof `i` that rounding causes, below which no residual
-    /// can be pushed: `16 eps` times the largest element force scale (an
-    /// unstressed element's forces round at `eps EA`), plus, with a fresh
-    /// tangent, `eps sum_j |K_ij| m_j`, `m_j` the magnitude each element
-    /// reads dof `j` at (its chord components and displacements, as
-    /// elements see positions only through chords rebuilt from
-    /// displacements, or the rotation).
-    fn round_off_floor(&self, i: usize, u: &[f64]) -> f64 {
+    /// The force on the dofs of vertex `v` that rounding causes, below
+    /// which no residual can be pushed: `16 eps` times the largest element
+    /// force scale (an unstressed element's forces round at `eps EA`), plus
+    /// `eps sum_e sum_j |K^e_ij| m_j` over the elements at `v`, `m_j` the
+    /// magnitude each element reads dof `j` at (its chord components and
+    /// displacements, as elements see positions only through chords rebuilt
+    /// from displacements, or the rotation).
+    fn round_off_floor(&self, v: usize, u: &[f64]) -> [f64; 3] {
         let atol = self.force_floor();
-        if !self.k_fresh {
-            return atol;
-        }
-        let v = i / 3;
         let at = |j: usize| self.rest_q[j] + u[j];
         let m = |j: usize| -> f64 {
             let c = j % 3;
             // a chord c0 + (u_b - u_a) rounds at eps (|c0| + |u_a| + |u_b|)
             if c == 2 { at(j).abs() } else { (at(j) - at(3 * v + c)).abs() + u[j].abs() }
         };
-        atol + f64::EPSILON * self.k.abs_row_dot(i, m)
+        let mut acc = [0.0; 3];
+        let ne = self.elements.len();
+        let before = if v > 0 { Some(v - 1) } else { (self.pairs[ne - 1].1 == 0 && ne == self.n).then(|| ne - 1) };
+        let after = (v < ne && self.pairs[v].0 == v).then_some(v);
+        for e in [before, after].into_iter().flatten() {
+            let (a, b) = self.pairs[e];
+            let q0 = &self.rest_local[e];
+            let ev = element::evaluate_core(self.model, &self.elements[e], &local_core(q0, u, a, b), &rest_core(q0));
+            let side = if a == v { 0 } else { 3 };
+            for (k, out) in acc.iter_mut().enumerate() {
+                let ci = element::CORE[side + k];
+                for j in 0..6 {
+                    let g = if j < 3 { 3 * a + j } else { 3 * b + j - 3 };
+                    *out += ev.hess[ci][element::CORE[j]].abs() * m(g);
+                }
+            }
+        }
+        acc.map(|x| atol + f64::EPSILON * x)
     }
 
     /// The part of [`Solver::round_off_floor`] common to every dof.
@@ -807,6 +860,7 @@ impl Solver {
         let chained = self.chain.step(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
         let factored = chained || {
             // the plain elimination: rhs = -(r_f + K_fc dq_c)
+            self.absolute_tangent();
             self.k.mul_vec(&dc, &mut rhs);
             for i in 0..n3 {
                 rhs[i] = if fixed[i] { 0.0 } else { -(r[i] + rhs[i]) };
@@ -1275,81 +1329,76 @@ struct RunContext<'a> {
     hessian: bool,
 }
 
-/// The slices of the tangents an assembly run writes: absolute
-/// coordinates, and chain coordinates ([`chain`]).
-struct Blocks<'a> {
-    diag: &'a mut [nalgebra::Matrix3<f64>],
-    lower: &'a mut [nalgebra::Matrix3<f64>],
-    cdiag: &'a mut [nalgebra::Matrix3<f64>],
-    clower: &'a mut [nalgebra::Matrix3<f64>],
-}
-
 /// What an assembly run adds to the vertex just past its slices.
 struct RunPartial {
     energy: f64,
-    diag_last: nalgebra::Matrix3<f64>,
     chain_last: f64,
     grad_last: [f64; 3],
     gabs_last: [f64; 3],
 }
 
+/// Entry `i` of an element's gradient in `(x1, y1, theta1, x2, y2, theta2)`
+/// from its core gradient.
+#[inline]
+fn spread(g: &[f64; 4], i: usize) -> f64 {
+    element::SIGN[i] * g[element::CORE[i]]
+}
+
 /// Assembles the elements `first + e` joining vertices `(first + e, first +
-/// e + 1)` into slices that start at vertex `first`; contributions to the
-/// vertex just past the slices are returned apart.
+/// e + 1)` into slices (chain tangent blocks and links, gradient and its
+/// magnitudes) that start at vertex `first`; contributions to the vertex
+/// just past the slices are returned apart.
+#[allow(clippy::too_many_arguments)]
 fn assemble_run(
     ctx: &RunContext<'_>,
     elements: &[ElementRest],
     rest_local: &[[f64; 6]],
     first: usize,
-    blocks: Blocks<'_>,
+    cdiag: &mut [nalgebra::Matrix3<f64>],
+    link: &mut [nalgebra::Vector3<f64>],
     grad: &mut [f64],
     gabs: &mut [f64],
 ) -> RunPartial {
-    let Blocks { diag, lower, cdiag, clower } = blocks;
-    let mut out = RunPartial {
-        energy: 0.0,
-        diag_last: nalgebra::Matrix3::zeros(),
-        chain_last: 0.0,
-        grad_last: [0.0; 3],
-        gabs_last: [0.0; 3],
-    };
+    let mut out = RunPartial { energy: 0.0, chain_last: 0.0, grad_last: [0.0; 3], gabs_last: [0.0; 3] };
     for (la, (e, q0)) in elements.iter().zip(rest_local).enumerate() {
         let (a, b) = (first + la, first + la + 1);
-        let ev = element::evaluate(ctx.model, e, &local_q(q0, ctx.q, a, b), q0);
+        let ev = element::evaluate_core(ctx.model, e, &local_core(q0, ctx.q, a, b), &rest_core(q0));
         out.energy += ev.energy;
         let lb = la + 1;
-        let inside = lb < diag.len();
+        let inside = lb < cdiag.len();
+        let g = &ev.grad;
+        // vertex a: (-g_dx, -g_dy, g_theta1); vertex b: (g_dx, g_dy, g_theta2)
+        let (ga, gb) = ([-g[1], -g[2], g[0]], [g[1], g[2], g[3]]);
         for k in 0..3 {
-            grad[3 * la + k] += ev.grad[k];
-            gabs[3 * la + k] += ev.grad[k].abs();
-            if inside {
-                grad[3 * lb + k] += ev.grad[3 + k];
-                gabs[3 * lb + k] += ev.grad[3 + k].abs();
-            } else {
-                out.grad_last[k] += ev.grad[3 + k];
-                out.gabs_last[k] += ev.grad[3 + k].abs();
+            grad[3 * la + k] += ga[k];
+            gabs[3 * la + k] += ga[k].abs();
+        }
+        if inside {
+            for k in 0..3 {
+                grad[3 * lb + k] += gb[k];
+                gabs[3 * lb + k] += gb[k].abs();
+            }
+        } else {
+            for k in 0..3 {
+                out.grad_last[k] += gb[k];
+                out.gabs_last[k] += gb[k].abs();
             }
         }
         if ctx.hessian {
-            diag[la] += ev.hess.fixed_view::<3, 3>(0, 0);
-            lower[la] += ev.hess.fixed_view::<3, 3>(3, 0);
-            cdiag[la] += ev.hess.fixed_view::<3, 3>(2, 2);
-            for k in 0..3 {
-                clower[la][(0, k)] += ev.hess[(5, 2 + k)];
+            let h = &ev.hess;
+            chain::add_core_blocks(&mut cdiag[la], h);
+            if la < link.len() {
+                link[la] += nalgebra::Vector3::new(h[3][0], h[3][1], h[3][2]);
             }
             if inside {
-                diag[lb] += ev.hess.fixed_view::<3, 3>(3, 3);
-                cdiag[lb][(0, 0)] += ev.hess[(5, 5)];
+                cdiag[lb][(0, 0)] += h[3][3];
             } else {
-                out.diag_last += ev.hess.fixed_view::<3, 3>(3, 3);
-                out.chain_last += ev.hess[(5, 5)];
+                out.chain_last += h[3][3];
             }
         }
     }
     out
 }
-
-
 
 /// The unknowns of the element joining `a` and `b` at displacements `u`, in
 /// the element's own origin: `(0, 0, theta_a, chord_x, chord_y, theta_b)`
@@ -1367,4 +1416,16 @@ fn local_q(q0: &[f64; 6], u: &[f64], a: usize, b: usize) -> [f64; 6] {
         q0[4] + (u[3 * b + 1] - u[3 * a + 1]),
         q0[5] + u[3 * b + 2],
     ]
+}
+
+/// [`local_q`] in the element's core unknowns `(theta_a, chord, theta_b)`.
+#[inline]
+fn local_core(q0: &[f64; 6], u: &[f64], a: usize, b: usize) -> [f64; 4] {
+    [q0[2] + u[3 * a + 2], q0[3] + (u[3 * b] - u[3 * a]), q0[4] + (u[3 * b + 1] - u[3 * a + 1]), q0[5] + u[3 * b + 2]]
+}
+
+/// The rest core unknowns of an element from its rest `local_q`.
+#[inline]
+fn rest_core(q0: &[f64; 6]) -> [f64; 4] {
+    [q0[2], q0[3], q0[4], q0[5]]
 }
