@@ -216,6 +216,13 @@ fn chain_factor_solves_and_counts_inertia_like_a_dense_reference() {
         let mut kx = vec![0.0; 3 * n];
         k.mul_vec(&x, &mut kx);
         let prod = &full * DVector::from_vec(x.clone());
+        // a rotation's column, added alone, is the product with its unit vector
+        let v = case % n;
+        let mut col = vec![0.5; 3 * n];
+        k.add_theta_column(v, 2.0, &mut col);
+        for i in 0..3 * n {
+            assert!((col[i] - 0.5 - 2.0 * full[(i, 3 * v)]).abs() < 1e-12, "case {case}: column of theta_{v}, row {i}");
+        }
         let blocks = dense(&k.to_blocks());
         for i in 0..3 * n {
             assert!((kx[i] - prod[i]).abs() < 1e-12, "case {case}: product");

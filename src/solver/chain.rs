@@ -118,6 +118,35 @@ impl ChainTangent {
         self.diag.iter().flat_map(|d| (0..3).map(move |j| d[(j, j)].abs())).fold(0.0, f64::max)
     }
 
+    /// `y += s K e`, `e` the unit vector of `theta_v`: the column of a
+    /// rotation has its block's first column, the link into it (from the
+    /// block before) and the first entry of its own link (to the next
+    /// rotation), or the corner's for the ends of a closed curve.
+    pub fn add_theta_column(&self, v: usize, s: f64, y: &mut [f64]) {
+        let n = self.n();
+        for i in 0..3 {
+            y[3 * v + i] += s * self.diag[v][(i, 0)];
+        }
+        if v > 0 {
+            for i in 0..3 {
+                y[3 * (v - 1) + i] += s * self.link[v - 1][i];
+            }
+        }
+        if v + 1 < n {
+            y[3 * (v + 1)] += s * self.link[v][0];
+        }
+        if let Some(c) = &self.corner {
+            if v == 0 {
+                for i in 0..3 {
+                    y[3 * (n - 1) + i] += s * c[i];
+                }
+            }
+            if v == n - 1 {
+                y[0] += s * c[0];
+            }
+        }
+    }
+
     /// The same matrix in the general block pattern (for references).
     pub fn to_blocks(&self) -> BlockTridiag {
         let n = self.n();
@@ -280,10 +309,15 @@ impl Row {
     }
 }
 
-/// Working storage of the chain solve.
+/// Working storage of the chain solve: the factor, and vectors reused from
+/// call to call (each overwritten whole, so never cleared).
 #[derive(Clone, Debug, Default)]
 pub struct ChainSolve {
     factor: ChainFactor,
+    zfixed: Vec<bool>,
+    b0: Vec<f64>,
+    kcol: Vec<f64>,
+    cols: Vec<Vec<f64>>,
 }
 
 impl ChainSolve {
@@ -319,45 +353,40 @@ impl ChainSolve {
 
         // Fixed chain dofs: prescribed rotations, the missing chord of an
         // open curve's last vertex, and the released rotation.
-        let mut zfixed = vec![false; n3];
-        let mut gz = vec![0.0; n3];
-        for v in 0..n {
-            if fixed[3 * v + 2] {
-                zfixed[3 * v] = true;
-                gz[3 * v] = g_at(3 * v + 2);
-            }
-        }
-        if !closed {
-            zfixed[3 * (n - 1) + 1] = true;
-            zfixed[3 * (n - 1) + 2] = true;
-        }
         let any_rotation_held = (0..n).any(|v| fixed[3 * v + 2]);
         let released = (!fixed[2] && (closed || !any_rotation_held)).then_some(0usize);
-        if let Some(z) = released {
-            zfixed[z] = true;
+        let mut zfixed = std::mem::take(&mut self.zfixed);
+        zfixed.clear();
+        for v in 0..n {
+            let no_chord = !closed && v == n - 1;
+            zfixed.extend([fixed[3 * v + 2] || released == Some(3 * v), no_chord, no_chord]);
         }
+        let zfixed = zfixed;
+        // The prescribed rotation increments.
+        let turns: Vec<(usize, f64)> =
+            (0..n).filter(|&v| fixed[3 * v + 2]).map(|v| (v, g_at(3 * v + 2))).filter(|&(_, g)| g != 0.0).collect();
 
         // Right-hand side -(T^T r): rotations' residual as it is; a chord's,
         // the forces on every vertex past it; the base's, all of them.
-        let mut b0 = vec![0.0; n3];
+        let mut b0 = std::mem::take(&mut self.b0);
+        b0.resize(n3, 0.0);
         let mut suffix = [0.0f64; 2];
+        // (the last vertex's chord moves no vertex: its entries are zero)
         for v in (0..n).rev() {
             b0[3 * v] = -r[3 * v + 2];
-            if v + 1 < n {
-                b0[3 * v + 1] = -suffix[0];
-                b0[3 * v + 2] = -suffix[1];
-            }
+            b0[3 * v + 1] = -suffix[0];
+            b0[3 * v + 2] = -suffix[1];
             suffix[0] += r[3 * v];
             suffix[1] += r[3 * v + 1];
         }
         let b_base = [-suffix[0], -suffix[1]];
         // The released rotation's column of the tangent (off its own row).
-        let mut kcol = vec![0.0; n3];
+        let mut kcol = std::mem::take(&mut self.kcol);
         let mut k_released = 0.0;
         if let Some(z) = released {
-            let mut e = vec![0.0; n3];
-            e[z] = 1.0;
-            krel.mul_vec(&e, &mut kcol);
+            kcol.resize(n3, 0.0);
+            kcol.fill(0.0);
+            krel.add_theta_column(z / 3, 1.0, &mut kcol);
             k_released = kcol[z];
             for i in 0..n3 {
                 if zfixed[i] {
@@ -382,30 +411,37 @@ impl ChainSolve {
             factor.solve_in_place(&mut x);
             x
         };
+        // One multi-column solve: y0 = K^-1 b, Y = K^-1 K_NR and Z = K^-1 C_N^T
+        // (a row's C_N: ones on its chords' component), every column written
+        // whole into a reused vector.
+        let mut pool = std::mem::take(&mut self.cols);
+        let mut column = || -> Vec<f64> {
+            let mut v = pool.pop().unwrap_or_default();
+            v.resize(n3, 0.0);
+            v
+        };
         // The prescribed rotations move the right-hand side by -K_zF g_F.
-        let mut b = b0.clone();
-        if gz.iter().any(|&v| v != 0.0) {
-            let mut kg = vec![0.0; n3];
-            krel.mul_vec(&gz, &mut kg);
-            b.iter_mut().zip(&kg).for_each(|(b, k)| *b -= k);
+        let mut b = column();
+        b.copy_from_slice(&b0);
+        for &(v, gv) in &turns {
+            krel.add_theta_column(v, -gv, &mut b);
         }
         let b_z = released.map_or(0.0, |z| b[z]);
-        // One multi-column solve: y0 = K^-1 b, Y = K^-1 K_NR and Z = K^-1 C_N^T
-        // (a row's C_N: ones on its chords' component).
+        clear_fixed(&mut b);
         let mut cols: Vec<Vec<f64>> = vec![b];
         if released.is_some() {
-            cols.push(kcol.clone());
+            let mut y = column();
+            y.copy_from_slice(&kcol);
+            cols.push(y);
         }
         let zrows: Vec<usize> = (0..rows.len()).filter(|&c| rows[c].upto > 0).collect();
         for &c in &zrows {
-            let mut col = vec![0.0; n3];
-            for i in rows[c].chords(n) {
-                col[i] = 1.0;
+            let (comp, upto) = (rows[c].comp, rows[c].upto.min(n));
+            let mut col = column();
+            for (i, x) in col.iter_mut().enumerate() {
+                *x = if i % 3 == 1 + comp && i / 3 < upto && !zfixed[i] { 1.0 } else { 0.0 };
             }
             cols.push(col);
-        }
-        for col in cols.iter_mut() {
-            clear_fixed(col);
         }
         {
             let mut views: Vec<&mut [f64]> = cols.iter_mut().map(|c| c.as_mut_slice()).collect();
@@ -548,7 +584,7 @@ impl ChainSolve {
         let (mut dz, mut u, cancelled) = bordered(first_y0, b_z, b_base, &gr);
         for v in 0..n {
             if fixed[3 * v + 2] {
-                dz[3 * v] = gz[3 * v];
+                dz[3 * v] = g_at(3 * v + 2);
             }
         }
         if cancelled > 1e3 {
@@ -575,6 +611,13 @@ impl ChainSolve {
                 dq[i] = g_at(i);
             }
         }
+        // The vectors go back for the next call.
+        self.zfixed = zfixed;
+        self.b0 = b0;
+        self.kcol = kcol;
+        self.cols.push(dz);
+        self.cols.extend(ycol);
+        self.cols.extend(zcols.into_iter().flatten());
         dq.iter().all(|v| v.is_finite()).then_some(0)
     }
 }

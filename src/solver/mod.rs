@@ -202,6 +202,28 @@ pub struct Solver {
     /// The state the latest solve returned, with the displacements it was
     /// rounded from: a solve that starts there starts from the exact ones.
     last: Option<(Vec<f64>, Vec<f64>)>,
+    /// Vectors of the Newton iteration and the predictor, reused.
+    buffers: Buffers,
+}
+
+/// Working vectors of [`Solver::newton_within`] and [`Solver::substep`]
+/// (each one written whole before it is read, so never cleared).
+#[derive(Clone, Debug, Default)]
+struct Buffers {
+    r: Vec<f64>,
+    step: Vec<f64>,
+    trial: Vec<f64>,
+    work: Vec<f64>,
+}
+
+impl Buffers {
+    /// The buffers, sized for `n3` unknowns.
+    fn sized(mut self, n3: usize) -> Self {
+        for v in [&mut self.r, &mut self.step, &mut self.trial, &mut self.work] {
+            v.resize(n3, 0.0);
+        }
+        self
+    }
 }
 
 /// Energy, residual and its scale at one configuration.
@@ -255,6 +277,7 @@ impl Solver {
             fresh_q: Vec::new(),
             fresh_energy: 0.0,
             last: None,
+            buffers: Buffers::default(),
         })
     }
 
@@ -853,10 +876,11 @@ impl Solver {
         let n3 = q.len();
         // Predictor: K_ff dq_f = -(r_f + K_fc dq_c) at the previous equilibrium.
         let energy = self.assemble_cached(q);
-        let mut r = vec![0.0; n3];
+        let Buffers { mut r, step: mut rhs, trial: mut dc, work } = std::mem::take(&mut self.buffers).sized(n3);
         self.residual(energy, q, f, fixed, &mut r);
-        let dc: Vec<f64> = (0..n3).map(|i| if fixed[i] { trial[i] - q[i] } else { 0.0 }).collect();
-        let mut rhs = vec![0.0; n3];
+        for i in 0..n3 {
+            dc[i] = if fixed[i] { trial[i] - q[i] } else { 0.0 };
+        }
         let chained = self.chain.step(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
         let factored = chained || {
             // the plain elimination: rhs = -(r_f + K_fc dq_c)
@@ -886,6 +910,7 @@ impl Solver {
                 }
             }
         }
+        self.buffers = Buffers { r, step: rhs, trial: dc, work };
         if trial.iter().any(|v| !v.is_finite()) {
             return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
         }
@@ -930,11 +955,25 @@ impl Solver {
 
     /// [`Solver::newton`] with at most `budget` iterations.
     fn newton_within(&mut self, q: &mut [f64], fixed: &[bool], f: &[f64], report: &mut Report, budget: usize) -> Result<(), SolveError> {
+        let mut buffers = std::mem::take(&mut self.buffers).sized(q.len());
+        let result = self.newton_in(q, fixed, f, report, budget, &mut buffers);
+        self.buffers = buffers;
+        result
+    }
+
+    /// [`Solver::newton_within`] with its working vectors.
+    fn newton_in(
+        &mut self,
+        q: &mut [f64],
+        fixed: &[bool],
+        f: &[f64],
+        report: &mut Report,
+        budget: usize,
+        buffers: &mut Buffers,
+    ) -> Result<(), SolveError> {
         let n3 = q.len();
-        let mut r = vec![0.0; n3];
-        let mut step = vec![0.0; n3];
-        let mut trial = vec![0.0; n3];
-        let mut work = vec![0.0; n3];
+        let Buffers { r, step, trial, work } = buffers;
+        let (mut r, mut step, trial, mut work) = (r.as_mut_slice(), step.as_mut_slice(), trial.as_mut_slice(), work.as_mut_slice());
         // Whether the inertia at the latest factorisation is known, and a
         // direction of negative curvature if it was indefinite.
         // The inertia of the equilibrium a solve starts from says nothing
@@ -1075,7 +1114,7 @@ impl Solver {
             }
             // Backtracking line search (Armijo) on the potential energy; the
             // full step's assembly is kept for the next iteration.
-            let slope: f64 = r.iter().zip(&step).map(|(a, b)| a * b).sum();
+            let slope: f64 = r.iter().zip(step.iter()).map(|(a, b)| a * b).sum();
             let slack = 1e-13 * (res.potential.abs() + energy.abs()) + 1e-300;
             let mut alpha = 1.0;
             let mut accepted = false;
