@@ -267,21 +267,28 @@ impl ChainFactor {
 
     fn solve_columns(&self, xs: &mut [&mut [f64]]) {
         let n = self.pinv.len();
-        for x in xs.iter_mut() {
-            // forward, L z = b, then y = D^-1 z
-            let mut prev = 0.0;
-            for v in 0..n {
+        // Vertex by vertex, every column at once: each column's pass is one
+        // chain of dependent operations, so interleaving them overlaps the
+        // chains.
+        // forward, L z = b, then y = D^-1 z
+        let mut prev = vec![0.0; xs.len()];
+        for v in 0..n {
+            let (pinv, l) = (&self.pinv[v], self.l.get(v));
+            for (x, p) in xs.iter_mut().zip(prev.iter_mut()) {
                 let mut z = v3(x, v);
-                z.x -= prev;
-                if v + 1 < n {
-                    prev = self.l[v].dot(&z);
+                z.x -= *p;
+                if let Some(l) = l {
+                    *p = l.dot(&z);
                 }
-                put3(x, v, self.pinv[v] * z);
+                put3(x, v, pinv * z);
             }
-            // back, x = L^-T y
-            for v in (0..n.saturating_sub(1)).rev() {
+        }
+        // back, x = L^-T y
+        for v in (0..n.saturating_sub(1)).rev() {
+            let l = self.l[v];
+            for x in xs.iter_mut() {
                 let next = x[3 * (v + 1)];
-                let xi = v3(x, v) - self.l[v] * next;
+                let xi = v3(x, v) - l * next;
                 put3(x, v, xi);
             }
         }
@@ -298,6 +305,30 @@ struct Row {
     base: bool,
     /// Prescribed increment.
     g: f64,
+}
+
+/// Each row's product `C x` with a vector (the sum of its component over
+/// the chords it covers), all in one pass over the chords.
+fn row_dots(rows: &[Row], n: usize, x: &[f64]) -> Vec<f64> {
+    let mut order: Vec<usize> = (0..rows.len()).collect();
+    order.sort_by_key(|&c| rows[c].upto);
+    let mut out = vec![0.0; rows.len()];
+    let (mut acc, mut e) = ([0.0f64; 2], 0);
+    for c in order {
+        let upto = rows[c].upto.min(n);
+        while e < upto {
+            acc[0] += x[3 * e + 1];
+            acc[1] += x[3 * e + 2];
+            e += 1;
+        }
+        out[c] = acc[rows[c].comp];
+    }
+    out
+}
+
+/// Largest magnitude in `x` (zero if empty).
+fn max_abs(x: &[f64]) -> f64 {
+    x.iter().fold(0.0, |m, v| if v.abs() > m { v.abs() } else { m })
 }
 
 impl Row {
@@ -438,8 +469,10 @@ impl ChainSolve {
         for &c in &zrows {
             let (comp, upto) = (rows[c].comp, rows[c].upto.min(n));
             let mut col = column();
-            for (i, x) in col.iter_mut().enumerate() {
-                *x = if i % 3 == 1 + comp && i / 3 < upto && !zfixed[i] { 1.0 } else { 0.0 };
+            for (v, (x, fx)) in col.chunks_exact_mut(3).zip(zfixed.chunks_exact(3)).enumerate() {
+                for k in 0..3 {
+                    x[k] = if k == 1 + comp && v < upto && !fx[k] { 1.0 } else { 0.0 };
+                }
             }
             cols.push(col);
         }
@@ -454,7 +487,10 @@ impl ChainSolve {
         for &c in &zrows {
             zcols[c] = cols.next();
         }
-        let row_dot = |row: &Row, x: &[f64]| -> f64 { row.chords(n).map(|i| x[i]).sum() };
+        // The products of the released rotation's column (a handful of
+        // entries) with a vector.
+        let knz: Vec<usize> = (0..n3).filter(|&i| released.is_some() && kcol[i] != 0.0).collect();
+        let kdot = |x: &[f64]| -> f64 { knz.iter().map(|&i| kcol[i] * x[i]).sum() };
 
         // The dense system: unknowns [base x, base y, released?, multipliers].
         let nr = 2 + usize::from(released.is_some());
@@ -462,22 +498,23 @@ impl ChainSolve {
         let size = nr + nc;
         let mut t = DMatrix::<f64>::zeros(size, size);
         if let Some(y) = &ycol {
-            t[(2, 2)] = k_released - kcol.iter().zip(y).map(|(a, b)| a * b).sum::<f64>();
+            t[(2, 2)] = k_released - kdot(y);
         }
+        let ydots = ycol.as_ref().map(|y| row_dots(&rows, n, y));
+        let zdots: Vec<Option<Vec<f64>>> = zcols.iter().map(|z| z.as_ref().map(|z| row_dots(&rows, n, z))).collect();
         for (c, row) in rows.iter().enumerate() {
             let ic = nr + c;
             if row.base {
                 t[(ic, row.comp)] = -1.0;
                 t[(row.comp, ic)] = -1.0;
             }
-            if let Some(y) = &ycol {
-                let v = row_dot(row, y);
-                t[(ic, 2)] = v;
-                t[(2, ic)] = v;
+            if let Some(dots) = &ydots {
+                t[(ic, 2)] = dots[c];
+                t[(2, ic)] = dots[c];
             }
-            for (c2, z) in zcols.iter().enumerate() {
-                if let Some(z) = z {
-                    t[(ic, nr + c2)] = -row_dot(row, z);
+            for (c2, dots) in zdots.iter().enumerate() {
+                if let Some(dots) = dots {
+                    t[(ic, nr + c2)] = -dots[c];
                 }
             }
         }
@@ -523,15 +560,15 @@ impl ChainSolve {
         // `gr`; the fixed chain dofs are zero in `dz`. Also returns how much
         // of y0 cancelled (max |y0| / max |dz|).
         let bordered = |y0: Vec<f64>, b_z: f64, bb: [f64; 2], gr: &[f64]| -> (Vec<f64>, Vec<f64>, f64) {
-            let y0_max = y0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let y0_max = max_abs(&y0);
             let mut rhs = DVector::<f64>::zeros(size);
             rhs[0] = bb[0];
             rhs[1] = bb[1];
             if released.is_some() {
-                rhs[2] = b_z - kcol.iter().zip(&y0).map(|(a, b)| a * b).sum::<f64>();
+                rhs[2] = b_z - kdot(&y0);
             }
-            for (c, row) in rows.iter().enumerate() {
-                rhs[nr + c] = -gr[c] + row_dot(row, &y0);
+            for (c, dot) in row_dots(&rows, n, &y0).into_iter().enumerate() {
+                rhs[nr + c] = -gr[c] + dot;
             }
             let rs = DVector::from_fn(size, |i, _| d[i] * rhs[i]);
             let w = eig.eigenvectors.transpose() * rs;
@@ -552,7 +589,7 @@ impl ChainSolve {
                     dz.iter_mut().zip(z).for_each(|(a, b)| *a += b * l);
                 }
             }
-            let dz_max = dz.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+            let dz_max = max_abs(&dz);
             (dz, u, if y0_max == 0.0 { 0.0 } else { y0_max / dz_max.max(f64::MIN_POSITIVE) })
         };
         // Residual of the bordered system at (dz, u): the Schur complement
@@ -567,6 +604,7 @@ impl ChainSolve {
             let mut rho: Vec<f64> = (0..n3).map(|i| b[i] - kd[i]).collect();
             let mut rb = bb;
             let mut rg = vec![0.0; nc];
+            let dots = row_dots(&rows, n, dz);
             for (c, row) in rows.iter().enumerate() {
                 let l = u[nr + c];
                 for i in row.chords(n) {
@@ -576,7 +614,7 @@ impl ChainSolve {
                 if row.base {
                     rb[row.comp] += l;
                 }
-                rg[c] = gr[c] - row_dot(row, dz) - base;
+                rg[c] = gr[c] - dots[c] - base;
             }
             (rho, rb, rg)
         };

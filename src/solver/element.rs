@@ -244,30 +244,31 @@ pub fn evaluate_core(model: ModelKind, rest: &ElementRest, c: &[f64; 4], c0: &[f
 
     let (cx, cy) = (dx / l, dy / l);
     let (gx, gy) = (-dy / l2, dx / l2); // gradient of phi with respect to d
-    // Jacobian of s = (l, tb1, tb2) with respect to c.
-    let jac = [[0.0, cx, cy, 0.0], [1.0, -gx, -gy, 0.0], [0.0, -gx, -gy, 1.0]];
-    let grad: [f64; 4] = std::array::from_fn(|a| jac[0][a] * us[0] + jac[1][a] * us[1] + jac[2][a] * us[2]);
-    // hess = J^T U_ss J, through M = U_ss J.
-    let m: [[f64; 4]; 3] =
-        std::array::from_fn(|s| std::array::from_fn(|a| uss[s][0] * jac[0][a] + uss[s][1] * jac[1][a] + uss[s][2] * jac[2][a]));
-    let mut hess = [[0.0; 4]; 4];
-    for a in 0..4 {
-        for b in a..4 {
-            hess[a][b] = jac[0][a] * m[0][b] + jac[1][a] * m[1][b] + jac[2][a] * m[2][b];
-        }
-    }
+    // The Jacobian of s = (l, tb1, tb2) with respect to c = (theta1, dx, dy,
+    // theta2) has columns e_tb1, (cx, -gx, -gx), (cy, -gy, -gy), e_tb2: a
+    // chord component d moves l by c_d and both tb by -g_d. Written out,
+    // grad = J^T U_s and hess = J^T U_ss J + U_s . d2s/dc2.
+    let wtb = us[1] + us[2];
+    let grad = [us[1], cx * us[0] - gx * wtb, cy * us[0] - gy * wtb, us[2]];
+    let (s1, s2) = (uss[1][1] + uss[1][2], uss[1][2] + uss[2][2]); // U_ss (e1 + e2)
+    let (m0, ww) = (uss[0][1] + uss[0][2], s1 + s2); // e_l^T U_ss w, w^T U_ss w
+    let (h0x, h0y) = (cx * uss[0][1] - gx * s1, cy * uss[0][1] - gy * s1);
+    let (h3x, h3y) = (cx * uss[0][2] - gx * s2, cy * uss[0][2] - gy * s2);
+    let a00 = uss[0][0];
+    let dd = |ca: f64, ga: f64, cb: f64, gb: f64| ca * cb * a00 - (ca * gb + ga * cb) * m0 + ga * gb * ww;
+    let (mut hxx, mut hxy, mut hyy) = (dd(cx, gx, cx, gx), dd(cx, gx, cy, gy), dd(cy, gy, cy, gy));
     // Geometric terms on the chord: d2l/dd2 = (I - c c^T) / l and
     // d2phi/dd2 = [[2 dx dy, dy^2 - dx^2], [dy^2 - dx^2, -2 dx dy]] / l^4,
     // both tb having d2tb/dd2 = -d2phi/dd2.
     let l4 = l2 * l2;
-    let wtb = us[1] + us[2];
-    hess[1][1] += us[0] * (1.0 - cx * cx) / l - wtb * 2.0 * dx * dy / l4;
-    hess[1][2] += -us[0] * cx * cy / l - wtb * (dy * dy - dx * dx) / l4;
-    hess[2][2] += us[0] * (1.0 - cy * cy) / l + wtb * 2.0 * dx * dy / l4;
-    for a in 0..4 {
-        for b in 0..a {
-            hess[a][b] = hess[b][a];
-        }
-    }
+    hxx += us[0] * (1.0 - cx * cx) / l - wtb * 2.0 * dx * dy / l4;
+    hxy += -us[0] * cx * cy / l - wtb * (dy * dy - dx * dx) / l4;
+    hyy += us[0] * (1.0 - cy * cy) / l + wtb * 2.0 * dx * dy / l4;
+    let hess = [
+        [uss[1][1], h0x, h0y, uss[1][2]],
+        [h0x, hxx, hxy, h3x],
+        [h0y, hxy, hyy, h3y],
+        [uss[1][2], h3x, h3y, uss[2][2]],
+    ];
     CoreEvaluation { energy, grad, hess }
 }

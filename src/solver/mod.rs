@@ -506,29 +506,33 @@ impl Solver {
     /// an assembly, with the convergence test.
     fn residual(&self, energy: f64, q: &[f64], f: &[f64], fixed: &[bool], r: &mut [f64]) -> Residual {
         let tol = self.options.tolerance;
+        let cheap_floor = 8.0 * self.force_floor();
         let mut max_abs: f64 = 0.0;
         let mut converged = true;
         let mut near = true;
+        let mut work = 0.0;
         // the floors of the latest vertex that needed them
         let mut floors: Option<(usize, [f64; 3])> = None;
-        for i in 0..r.len() {
-            if fixed[i] {
-                r[i] = 0.0;
+        let dofs = r.iter_mut().zip(fixed).zip(self.grad.iter().zip(&self.gabs)).zip(f.iter().zip(q));
+        for (i, (((ri, &fx), (&g, &gabs)), (&fi, &qi))) in dofs.enumerate() {
+            work += qi * fi;
+            if fx {
+                *ri = 0.0;
                 continue;
             }
-            r[i] = self.grad[i] - f[i];
-            let a = r[i].abs();
-            max_abs = max_abs.max(a);
-            let scale = self.gabs[i] + f[i].abs();
-            if a <= tol * scale || !near {
-                // within the tolerance, or both verdicts already fallen
-                if a > tol * scale {
-                    converged = false;
-                }
+            *ri = g - fi;
+            let a = ri.abs();
+            if a > max_abs {
+                max_abs = a;
+            }
+            let allowed = tol * (gabs + fi.abs());
+            // within the tolerance, or both verdicts already fallen
+            if a <= allowed || !near {
+                converged &= a <= allowed;
                 continue;
             }
             // The floor's cheap part first; the tangent's only past it.
-            if a <= tol * scale + 8.0 * self.force_floor() {
+            if a <= allowed + cheap_floor {
                 continue;
             }
             let v = i / 3;
@@ -536,15 +540,14 @@ impl Solver {
                 floors = Some((v, self.round_off_floor(v, q)));
             }
             let floor = floors.map_or(0.0, |(_, f)| f[i % 3]);
-            if a > tol * scale + 8.0 * floor {
+            if a > allowed + 8.0 * floor {
                 converged = false;
-                if a > 1e-7 * scale + 64.0 * floor {
+                if a > 1e-7 * (gabs + fi.abs()) + 64.0 * floor {
                     near = false;
                 }
             }
         }
-        let potential = energy - q.iter().zip(f).map(|(a, b)| a * b).sum::<f64>();
-        Residual { potential, max_abs, converged, near }
+        Residual { potential: energy - work, max_abs, converged, near }
     }
 
     /// The force on the dofs of vertex `v` that rounding causes, below
