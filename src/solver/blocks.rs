@@ -174,9 +174,6 @@ pub(crate) fn put3(y: &mut [f64], i: usize, v: Vector3<f64>) {
     y[3 * i + 2] = v.z;
 }
 
-/// Vertices from which several right-hand sides are solved on two threads.
-pub(crate) const PARALLEL_SOLVE: usize = 4096;
-
 /// Why a factorisation failed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SingularBlock {
@@ -385,18 +382,10 @@ impl Factor {
 
     /// Solves `K x = b` in place for several right-hand sides at once: two
     /// passes over the factor (forward with the diagonal, then back), each
-    /// block read once for all of them; on long curves, the columns split
-    /// over two threads.
+    /// block read once for all of them, the columns' chains of dependent
+    /// operations interleaved.
     pub fn solve_many(&self, xs: &mut [&mut [f64]]) {
-        if xs.len() >= 2 && self.n() >= PARALLEL_SOLVE {
-            let (a, b) = xs.split_at_mut(xs.len() / 2);
-            std::thread::scope(|scope| {
-                scope.spawn(|| self.solve_columns(b));
-                self.solve_columns(a);
-            });
-        } else {
-            self.solve_columns(xs);
-        }
+        self.solve_columns(xs);
     }
 
     fn solve_columns(&self, xs: &mut [&mut [f64]]) {

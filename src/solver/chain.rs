@@ -38,7 +38,7 @@
 
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
-use super::blocks::{BlockTridiag, PARALLEL_SOLVE, invert_pivot, put3, v3};
+use super::blocks::{BlockTridiag, invert_pivot, put3, v3};
 
 /// Constraint rows joined through the dense system at most; past this the
 /// caller falls back to the plain elimination.
@@ -247,18 +247,9 @@ impl ChainFactor {
         self.negative == 0
     }
 
-    /// Solves `K x = b` in place for several right-hand sides; on long
-    /// curves the columns split over two threads.
+    /// Solves `K x = b` in place for several right-hand sides at once.
     pub fn solve_many(&self, xs: &mut [&mut [f64]]) {
-        if xs.len() >= 2 && self.pinv.len() >= PARALLEL_SOLVE {
-            let (a, b) = xs.split_at_mut(xs.len() / 2);
-            std::thread::scope(|scope| {
-                scope.spawn(|| self.solve_columns(b));
-                self.solve_columns(a);
-            });
-        } else {
-            self.solve_columns(xs);
-        }
+        self.solve_columns(xs);
     }
 
     pub fn solve_in_place(&self, x: &mut [f64]) {
@@ -324,11 +315,6 @@ fn row_dots(rows: &[Row], n: usize, x: &[f64]) -> Vec<f64> {
         out[c] = acc[rows[c].comp];
     }
     out
-}
-
-/// Largest magnitude in `x` (zero if empty).
-fn max_abs(x: &[f64]) -> f64 {
-    x.iter().fold(0.0, |m, v| if v.abs() > m { v.abs() } else { m })
 }
 
 impl Row {
@@ -560,7 +546,6 @@ impl ChainSolve {
         // `gr`; the fixed chain dofs are zero in `dz`. Also returns how much
         // of y0 cancelled (max |y0| / max |dz|).
         let bordered = |y0: Vec<f64>, b_z: f64, bb: [f64; 2], gr: &[f64]| -> (Vec<f64>, Vec<f64>, f64) {
-            let y0_max = max_abs(&y0);
             let mut rhs = DVector::<f64>::zeros(size);
             rhs[0] = bb[0];
             rhs[1] = bb[1];
@@ -575,21 +560,32 @@ impl ChainSolve {
             let w = DVector::from_fn(size, |i, _| w[i] / eig.eigenvalues[i]);
             let u = &eig.eigenvectors * w;
             let u: Vec<f64> = (0..size).map(|i| d[i] * u[i]).collect();
-            // dz_N = y0 - Y dz_R + Z l
-            let mut dz = y0;
-            if let (Some(z), Some(y)) = (released, &ycol) {
-                for i in 0..n3 {
-                    dz[i] -= y[i] * u[2];
-                }
-                dz[z] = u[2];
+            // dz_N = y0 - Y dz_R + Z l, in one pass over the columns, which
+            // also measures y0 and dz.
+            let mut terms: Vec<(&[f64], f64)> = Vec::new();
+            if let Some(y) = &ycol {
+                terms.push((y, -u[2]));
             }
             for (c, z) in zcols.iter().enumerate() {
                 if let Some(z) = z {
-                    let l = u[nr + c];
-                    dz.iter_mut().zip(z).for_each(|(a, b)| *a += b * l);
+                    terms.push((z, u[nr + c]));
                 }
             }
-            let dz_max = max_abs(&dz);
+            let mut dz = y0;
+            let (mut y0_max, mut dz_max) = (0.0f64, 0.0f64);
+            for (i, x) in dz.iter_mut().enumerate() {
+                let mut acc = *x;
+                y0_max = if acc.abs() > y0_max { acc.abs() } else { y0_max };
+                for &(col, coef) in &terms {
+                    acc += col[i] * coef;
+                }
+                dz_max = if acc.abs() > dz_max { acc.abs() } else { dz_max };
+                *x = acc;
+            }
+            if let Some(z) = released {
+                dz[z] = u[2];
+                dz_max = dz_max.max(u[2].abs());
+            }
             (dz, u, if y0_max == 0.0 { 0.0 } else { y0_max / dz_max.max(f64::MIN_POSITIVE) })
         };
         // Residual of the bordered system at (dz, u): the Schur complement
