@@ -113,9 +113,10 @@ impl ChainTangent {
         }
     }
 
-    /// Largest absolute diagonal entry.
+    /// Largest absolute diagonal entry (NaN entries ignored).
     pub fn max_diag(&self) -> f64 {
-        self.diag.iter().flat_map(|d| (0..3).map(move |j| d[(j, j)].abs())).fold(0.0, f64::max)
+        let bigger = |m: f64, v: f64| if v.abs() > m { v.abs() } else { m };
+        self.diag.iter().fold(0.0, |m, d| bigger(bigger(bigger(m, d[(0, 0)]), d[(1, 1)]), d[(2, 2)]))
     }
 
     /// `y += s K e`, `e` the unit vector of `theta_v`: the column of a
@@ -307,6 +308,19 @@ fn row_dots(rows: &[Row], n: usize, x: &[f64]) -> Vec<f64> {
     let (mut acc, mut e) = ([0.0f64; 2], 0);
     for c in order {
         let upto = rows[c].upto.min(n);
+        // four partial sums per component, so that the additions overlap
+        let mut part = [0.0f64; 8];
+        let quads = e + (upto - e) / 4 * 4;
+        for q in x[3 * e..3 * quads].chunks_exact(12) {
+            for k in 0..4 {
+                part[2 * k] += q[3 * k + 1];
+                part[2 * k + 1] += q[3 * k + 2];
+            }
+        }
+        for k in 0..2 {
+            acc[k] += (part[k] + part[2 + k]) + (part[4 + k] + part[6 + k]);
+        }
+        e = quads;
         while e < upto {
             acc[0] += x[3 * e + 1];
             acc[1] += x[3 * e + 2];
@@ -455,9 +469,11 @@ impl ChainSolve {
         for &c in &zrows {
             let (comp, upto) = (rows[c].comp, rows[c].upto.min(n));
             let mut col = column();
-            for (v, (x, fx)) in col.chunks_exact_mut(3).zip(zfixed.chunks_exact(3)).enumerate() {
-                for k in 0..3 {
-                    x[k] = if k == 1 + comp && v < upto && !fx[k] { 1.0 } else { 0.0 };
+            col.fill(0.0);
+            for v in 0..upto {
+                let i = 3 * v + 1 + comp;
+                if !zfixed[i] {
+                    col[i] = 1.0;
                 }
             }
             cols.push(col);
@@ -632,18 +648,18 @@ impl ChainSolve {
             }
             u.iter_mut().zip(&cu).for_each(|(a, b)| *a += b);
         }
+        // Positions are the base plus the chords before them; prescribed
+        // values exactly as given.
         let (mut x, mut y) = (u[0], u[1]);
-        for v in 0..n {
-            dq[3 * v] = x;
-            dq[3 * v + 1] = y;
-            dq[3 * v + 2] = dz[3 * v];
+        let mut finite = true;
+        for (v, (out, fx)) in dq.chunks_exact_mut(3).zip(fixed.chunks_exact(3)).enumerate() {
+            let p = [x, y, dz[3 * v]];
+            for k in 0..3 {
+                out[k] = if fx[k] { g_at(3 * v + k) } else { p[k] };
+            }
+            finite &= out[0].is_finite() & out[1].is_finite() & out[2].is_finite();
             x += dz[3 * v + 1];
             y += dz[3 * v + 2];
-        }
-        for i in 0..n3 {
-            if fixed[i] {
-                dq[i] = g_at(i);
-            }
         }
         // The vectors go back for the next call.
         self.zfixed = zfixed;
@@ -652,6 +668,31 @@ impl ChainSolve {
         self.cols.push(dz);
         self.cols.extend(ycol);
         self.cols.extend(zcols.into_iter().flatten());
-        dq.iter().all(|v| v.is_finite()).then_some(0)
+        finite.then_some(0)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{Row, row_dots};
+
+    /// The one-pass products against each row's sum written out, for row
+    /// ends at every remainder modulo the four partial sums and past the end.
+    #[test]
+    fn row_dots_equal_the_sums_over_each_rows_chords() {
+        let n = 23;
+        let x: Vec<f64> = (0..3 * n).map(|i| ((i * 37 % 101) as f64 - 50.0) / 7.0).collect();
+        let uptos = [0, 1, 2, 3, 4, 5, 9, 13, 22, 23, 40];
+        let rows: Vec<Row> = uptos
+            .iter()
+            .rev()
+            .enumerate()
+            .map(|(k, &upto)| Row { comp: k % 2, upto, base: true, g: 0.0 })
+            .collect();
+        let dots = row_dots(&rows, n, &x);
+        for (row, dot) in rows.iter().zip(dots) {
+            let direct: f64 = row.chords(n).map(|i| x[i]).sum();
+            assert!((dot - direct).abs() <= 1e-12 * (1.0 + direct.abs()), "upto {} comp {}: {dot} vs {direct}", row.upto, row.comp);
+        }
     }
 }
