@@ -465,7 +465,7 @@ impl Solver {
     /// was already there (the equilibrium a solve ended on is where the next
     /// one starts); returns the strain energy.
     fn assemble_cached(&mut self, q: &[f64]) -> f64 {
-        if self.chain_fresh && self.fresh_q == q {
+        if self.chain_fresh && same_bits(&self.fresh_q, q) {
             self.fresh_energy
         } else {
             self.assemble(q, true)
@@ -507,32 +507,35 @@ impl Solver {
     fn residual(&self, energy: f64, q: &[f64], f: &[f64], fixed: &[bool], r: &mut [f64]) -> Residual {
         let tol = self.options.tolerance;
         let cheap_floor = 8.0 * self.force_floor();
-        let mut max_abs: f64 = 0.0;
+        // One pass without branches: residual, its largest entry, the work
+        // of the loads and the largest excess over the tolerance (fixed dofs
+        // have none).
+        let (mut max_abs, mut work, mut excess) = (0.0f64, 0.0, f64::NEG_INFINITY);
+        let dofs = r.iter_mut().zip(fixed).zip(self.grad.iter().zip(&self.gabs)).zip(f.iter().zip(q));
+        for (((ri, &fx), (&g, &gabs)), (&fi, &qi)) in dofs {
+            work += qi * fi;
+            *ri = if fx { 0.0 } else { g - fi };
+            let a = ri.abs();
+            max_abs = if a > max_abs { a } else { max_abs };
+            let over = a - tol * (gabs + fi.abs());
+            excess = if over > excess { over } else { excess };
+        }
+        let potential = energy - work;
+        // Within the tolerance or its floor's cheap part everywhere: done.
+        if excess <= cheap_floor {
+            return Residual { potential, max_abs, converged: true, near: true };
+        }
+        // Else the dofs past the cheap floor against the full one (which
+        // reads the tangent at their vertex).
         let mut converged = true;
         let mut near = true;
-        let mut work = 0.0;
         // the floors of the latest vertex that needed them
         let mut floors: Option<(usize, [f64; 3])> = None;
-        let dofs = r.iter_mut().zip(fixed).zip(self.grad.iter().zip(&self.gabs)).zip(f.iter().zip(q));
-        for (i, (((ri, &fx), (&g, &gabs)), (&fi, &qi))) in dofs.enumerate() {
-            work += qi * fi;
-            if fx {
-                *ri = 0.0;
-                continue;
-            }
-            *ri = g - fi;
-            let a = ri.abs();
-            if a > max_abs {
-                max_abs = a;
-            }
-            let allowed = tol * (gabs + fi.abs());
-            // within the tolerance, or both verdicts already fallen
-            if a <= allowed || !near {
-                converged &= a <= allowed;
-                continue;
-            }
-            // The floor's cheap part first; the tangent's only past it.
-            if a <= allowed + cheap_floor {
+        for i in 0..r.len() {
+            let a = r[i].abs();
+            let scale = self.gabs[i] + f[i].abs();
+            let allowed = tol * scale;
+            if fixed[i] || a <= allowed + cheap_floor {
                 continue;
             }
             let v = i / 3;
@@ -542,12 +545,13 @@ impl Solver {
             let floor = floors.map_or(0.0, |(_, f)| f[i % 3]);
             if a > allowed + 8.0 * floor {
                 converged = false;
-                if a > 1e-7 * (gabs + fi.abs()) + 64.0 * floor {
+                if a > 1e-7 * scale + 64.0 * floor {
                     near = false;
+                    break;
                 }
             }
         }
-        Residual { potential: energy - work, max_abs, converged, near }
+        Residual { potential, max_abs, converged, near }
     }
 
     /// The force on the dofs of vertex `v` that rounding causes, below
@@ -612,7 +616,7 @@ impl Solver {
         // The solver's unknowns are displacements from the rest state.
         let from = step.from.as_slice();
         let mut q = match &self.last {
-            Some((state, u)) if state == from => u.clone(),
+            Some((state, u)) if same_bits(state, from) => u.clone(),
             _ => self.displacements(from),
         };
         let mut fixed = vec![false; 3 * n];
@@ -932,10 +936,10 @@ impl Solver {
         for ((e, &(i, j)), q0) in self.elements.iter().zip(&self.pairs).zip(&self.rest_local) {
             let (qa, qb) = (local_q(q0, a, i, j), local_q(q0, b, i, j));
             // (chords are of the curve's scale: no need for hypot's care)
-            let norm = |x: f64, y: f64| (x * x + y * y).sqrt();
-            let (la, lb) = (norm(qa[3], qa[4]), norm(qb[3], qb[4]));
-            let dd = norm(qb[3] - qa[3], qb[4] - qa[4]);
-            let chord_turn = std::f64::consts::FRAC_PI_2 * dd / la.min(lb);
+            let norm2 = |x: f64, y: f64| x * x + y * y;
+            let (la2, lb2) = (norm2(qa[3], qa[4]), norm2(qb[3], qb[4]));
+            let dd2 = norm2(qb[3] - qa[3], qb[4] - qa[4]);
+            let chord_turn = std::f64::consts::FRAC_PI_2 * (dd2 / la2.min(lb2)).sqrt();
             let bound = (qb[2] - qa[2]).abs().max((qb[5] - qa[5]).abs()) * 2.0 + 2.0 * chord_turn;
             if bound < 0.5 {
                 worst = worst.max(bound);
@@ -1470,4 +1474,10 @@ fn local_core(q0: &[f64; 6], u: &[f64], a: usize, b: usize) -> [f64; 4] {
 #[inline]
 fn rest_core(q0: &[f64; 6]) -> [f64; 4] {
     [q0[2], q0[3], q0[4], q0[5]]
+}
+
+/// Whether two vectors hold the same bits (a cache test: one pass that
+/// vectorises, unlike `==` on floats).
+fn same_bits(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).fold(0u64, |acc, (x, y)| acc | (x.to_bits() ^ y.to_bits())) == 0
 }
