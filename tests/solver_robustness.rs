@@ -513,3 +513,78 @@ fn a_solve_from_another_models_equilibrium_converges() {
     assert!((nonlinear.rod_length(&back.state) - len).abs() < 0.01 * len);
     assert_eq!(nonlinear.negative_eigenvalues(&back.state, &c), Ok(0));
 }
+
+/// The inertia query (the chain solve's count) against nalgebra's dense
+/// eigenvalues of the tangent restricted to the free dofs: a clamped rod
+/// held straight and compressed by a prescribed end position has more and
+/// more negative eigenvalues (its buckling modes) as the compression grows;
+/// and a circle pinned at one vertex and squeezed at the opposite one.
+#[test]
+fn inertia_query_counts_like_dense_eigenvalues() {
+    let state_of = |pts: &[Point], thetas: &[f64]| -> State {
+        State::from_vec(pts.iter().zip(thetas).flat_map(|(p, &t)| [p.x, p.y, t]).collect()).unwrap()
+    };
+    let dense_count = |solver: &mut Solver, st: &State, cons: &Constraints| -> usize {
+        let k = solver.tangent(st.as_slice());
+        let n = k.n();
+        let free: Vec<usize> = (0..3 * n).filter(|&i| !cons.is_set(i / 3, [Dof::X, Dof::Y, Dof::Theta][i % 3])).collect();
+        let entry = |i: usize, j: usize| -> f64 {
+            let (a, b) = (i / 3, j / 3);
+            let block = if a == b {
+                k.diag[a]
+            } else if a == b + 1 {
+                k.lower[b]
+            } else if b == a + 1 {
+                k.lower[a].transpose()
+            } else if let Some(c) = k.corner.filter(|_| a == n - 1 && b == 0) {
+                c
+            } else if let Some(c) = k.corner.filter(|_| a == 0 && b == n - 1) {
+                c.transpose()
+            } else {
+                return 0.0;
+            };
+            block[(i % 3, j % 3)]
+        };
+        let m = nalgebra::DMatrix::from_fn(free.len(), free.len(), |r, c| entry(free[r], free[c]));
+        m.symmetric_eigen().eigenvalues.iter().filter(|&&l| l < 0.0).count()
+    };
+    // open: compressed straight rods
+    let n = 40;
+    let curve = straight(n, 1.0);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let mut counts = Vec::new();
+    for squeeze in [0.0, 0.002, 0.01, 0.04, 0.1] {
+        let pts: Vec<Point> = (0..n).map(|i| Point::new(i as f64 * (1.0 - squeeze), 0.0)).collect();
+        let st = state_of(&pts, &vec![0.0; n]);
+        let mut cons = Constraints::new();
+        clamp(&mut cons, &curve, 0);
+        cons.set(n - 1, Dof::X, pts[n - 1].x);
+        cons.set(n - 1, Dof::Y, 0.0);
+        let dense = dense_count(&mut solver, &st, &cons);
+        assert_eq!(solver.negative_eigenvalues(&st, &cons), Ok(dense), "squeeze {squeeze}");
+        counts.push(dense);
+    }
+    assert!(counts[0] == 0 && counts.windows(2).all(|w| w[0] <= w[1]) && counts[4] >= 3, "counts {counts:?}");
+    // closed: a circle squeezed across
+    let m = 32;
+    let r = m as f64 / TAU;
+    let pts: Vec<Point> = (0..m).map(|i| Point::new(r * (i as f64 / m as f64 * TAU).cos(), r * (i as f64 / m as f64 * TAU).sin())).collect();
+    let circle = Curve::new(pts.clone(), true).unwrap();
+    let mut solver = Solver::new(&circle, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let mut circle_counts = Vec::new();
+    for squeeze in [0.0, 0.05, 0.2] {
+        let st_pts: Vec<Point> = pts.iter().map(|p| Point::new(p.x * (1.0 - squeeze), p.y)).collect();
+        let thetas = vec![0.0; m];
+        let st = state_of(&st_pts, &thetas);
+        let mut cons = Constraints::new();
+        cons.set(0, Dof::X, st_pts[0].x);
+        cons.set(0, Dof::Y, st_pts[0].y);
+        cons.set(0, Dof::Theta, 0.0);
+        cons.set(m / 2, Dof::X, st_pts[m / 2].x);
+        cons.set(m / 2, Dof::Y, st_pts[m / 2].y);
+        let dense = dense_count(&mut solver, &st, &cons);
+        assert_eq!(solver.negative_eigenvalues(&st, &cons), Ok(dense), "circle squeeze {squeeze}");
+        circle_counts.push(dense);
+    }
+    assert!(circle_counts[0] == 0 && circle_counts[2] > 0, "circle counts {circle_counts:?}");
+}

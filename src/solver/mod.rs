@@ -358,9 +358,18 @@ impl Solver {
     /// the dofs `constraints` leave free: zero at a stable equilibrium.
     /// `Err` names a vertex where the restricted tangent is singular (for
     /// example when a rigid motion is left free).
+    ///
+    /// The count comes from the chain solve's inertia (accurate on long
+    /// curves, see [`chain`]), or from the plain factorisation where that
+    /// does not apply (too many constraint rows, a singular border).
     pub fn negative_eigenvalues(&mut self, state: &State, constraints: &Constraints) -> Result<usize, blocks::SingularBlock> {
         let fixed = constraints.fixed_mask(self.n);
         self.assemble(&self.displacements(state.as_slice()), true);
+        let zero = vec![0.0; 3 * self.n];
+        let mut step = vec![0.0; 3 * self.n];
+        if let Some(negative) = self.chain.step(&self.krel, &zero, None, &fixed, &mut step) {
+            return Ok(negative);
+        }
         self.factor_eliminated(&fixed, false)?;
         Ok(self.factor.negative)
     }
