@@ -288,6 +288,7 @@ impl ChainFactor {
 }
 
 /// A prescribed position (or a closure condition) as a constraint row.
+#[derive(Clone, Copy, Debug)]
 struct Row {
     /// Component: 0 for x, 1 for y.
     comp: usize,
@@ -295,8 +296,6 @@ struct Row {
     upto: usize,
     /// Whether the base appears in it (every row but the closure's).
     base: bool,
-    /// Prescribed increment.
-    g: f64,
 }
 
 /// Each row's product `C x` with a vector (the sum of its component over
@@ -333,22 +332,47 @@ fn row_dots(rows: &[Row], n: usize, x: &[f64]) -> Vec<f64> {
 
 impl Row {
     /// The chain dofs the row's `C_N` holds a one at: its component of the
-    /// chords it covers (on a curve of `n` vertices).
+    /// chords it covers (on a curve of `n` vertices); the reference the
+    /// one-pass products are tested against.
+    #[cfg(test)]
     fn chords(&self, n: usize) -> impl Iterator<Item = usize> + use<> {
         let comp = self.comp;
         (0..self.upto.min(n)).map(move |e| 3 * e + 1 + comp)
     }
 }
 
-/// Working storage of the chain solve: the factor, and vectors reused from
-/// call to call (each overwritten whole, so never cleared).
+/// Working storage of the chain solve: the factor, what was prepared with
+/// it for further right-hand sides, and vectors reused from call to call
+/// (each overwritten whole, so never cleared).
 #[derive(Clone, Debug, Default)]
 pub struct ChainSolve {
     factor: ChainFactor,
-    zfixed: Vec<bool>,
+    prepared: Option<Prepared>,
     b0: Vec<f64>,
+    pool: Vec<Vec<f64>>,
+}
+
+/// Everything of one factorisation that does not depend on the right-hand
+/// side: the constraint rows, the responses `Y = K^-1 K_NR` and `Z = K^-1
+/// C_N^T`, and the dense system `T` (scaled, as its eigen-decomposition).
+#[derive(Clone, Debug)]
+struct Prepared {
+    /// The mask it was prepared for.
+    fixed: Vec<bool>,
+    rows: Vec<Row>,
+    zfixed: Vec<bool>,
+    released: Option<usize>,
+    /// The released rotation's column of the tangent (off its own row) and
+    /// its nonzero entries.
     kcol: Vec<f64>,
-    cols: Vec<Vec<f64>>,
+    knz: Vec<usize>,
+    ycol: Option<Vec<f64>>,
+    zcols: Vec<Option<Vec<f64>>>,
+    /// `[base x, base y, released?]`: the first `nr` unknowns of `T`.
+    nr: usize,
+    /// Diagonal scaling of `T`.
+    d: Vec<f64>,
+    eig: nalgebra::SymmetricEigen<f64, nalgebra::Dyn>,
 }
 
 impl ChainSolve {
@@ -360,23 +384,61 @@ impl ChainSolve {
     /// constraint rows, a singular factor or border), so that the caller
     /// falls back to the plain elimination.
     pub fn step(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64]) -> Option<usize> {
+        let negative = self.prepare(krel, fixed)?;
+        if negative > 0 {
+            return Some(negative);
+        }
+        self.solve_prepared(krel, r, g, dq, false)
+    }
+
+    /// [`ChainSolve::step`] with the factor of the latest one that found the
+    /// tangent positive definite, if it was for the same `fixed` mask:
+    /// `None` if there is none. A step from a factor made at a nearby
+    /// configuration (a predictor from the previous equilibrium, say).
+    pub fn step_again(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64]) -> Option<usize> {
+        if !self.prepared.as_ref().is_some_and(|p| p.fixed == fixed) {
+            return None;
+        }
+        // one refinement against this tangent always: the factor is of
+        // another one
+        self.solve_prepared(krel, r, g, dq, true)
+    }
+
+    /// Forgets the prepared factor (its tangent is no longer near).
+    pub fn forget(&mut self) {
+        self.prepared = None;
+    }
+
+    /// A fresh column for a solve (from the pool, not cleared).
+    fn column(&mut self, n3: usize) -> Vec<f64> {
+        let mut v = self.pool.pop().unwrap_or_default();
+        v.resize(n3, 0.0);
+        v
+    }
+
+    /// Factors `K_NN` for the mask `fixed` and prepares the dense system;
+    /// returns the inertia of the tangent on the free dofs (a prepared factor
+    /// is kept only when it is zero).
+    fn prepare(&mut self, krel: &ChainTangent, fixed: &[bool]) -> Option<usize> {
         let n = krel.n();
         let closed = krel.corner.is_some();
         let n3 = 3 * n;
-        let g_at = |i: usize| g.map_or(0.0, |g| if fixed[i] { g[i] } else { 0.0 });
+        if let Some(old) = self.prepared.take() {
+            self.pool.extend(old.ycol);
+            self.pool.extend(old.zcols.into_iter().flatten());
+        }
 
         // Constraint rows: prescribed positions, and closure.
         let mut rows: Vec<Row> = Vec::new();
         for k in 0..n {
             for comp in 0..2 {
-                let i = 3 * k + comp;
-                if fixed[i] {
-                    rows.push(Row { comp, upto: k, base: true, g: g_at(i) });
+                if fixed[3 * k + comp] {
+                    rows.push(Row { comp, upto: k, base: true });
                 }
             }
         }
         if closed {
-            rows.extend((0..2).map(|comp| Row { comp, upto: n, base: false, g: 0.0 }));
+            rows.extend((0..2).map(|comp| Row { comp, upto: n, base: false }));
         }
         if rows.len() > MAX_ROWS {
             return None;
@@ -386,37 +448,16 @@ impl ChainSolve {
         // open curve's last vertex, and the released rotation.
         let any_rotation_held = (0..n).any(|v| fixed[3 * v + 2]);
         let released = (!fixed[2] && (closed || !any_rotation_held)).then_some(0usize);
-        let mut zfixed = std::mem::take(&mut self.zfixed);
-        zfixed.clear();
+        let mut zfixed = Vec::with_capacity(n3);
         for v in 0..n {
             let no_chord = !closed && v == n - 1;
             zfixed.extend([fixed[3 * v + 2] || released == Some(3 * v), no_chord, no_chord]);
         }
-        let zfixed = zfixed;
-        // The prescribed rotation increments.
-        let turns: Vec<(usize, f64)> =
-            (0..n).filter(|&v| fixed[3 * v + 2]).map(|v| (v, g_at(3 * v + 2))).filter(|&(_, g)| g != 0.0).collect();
-
-        // Right-hand side -(T^T r): rotations' residual as it is; a chord's,
-        // the forces on every vertex past it; the base's, all of them.
-        let mut b0 = std::mem::take(&mut self.b0);
-        b0.resize(n3, 0.0);
-        let mut suffix = [0.0f64; 2];
-        // (the last vertex's chord moves no vertex: its entries are zero)
-        for v in (0..n).rev() {
-            b0[3 * v] = -r[3 * v + 2];
-            b0[3 * v + 1] = -suffix[0];
-            b0[3 * v + 2] = -suffix[1];
-            suffix[0] += r[3 * v];
-            suffix[1] += r[3 * v + 1];
-        }
-        let b_base = [-suffix[0], -suffix[1]];
         // The released rotation's column of the tangent (off its own row).
-        let mut kcol = std::mem::take(&mut self.kcol);
+        let mut kcol = Vec::new();
         let mut k_released = 0.0;
         if let Some(z) = released {
             kcol.resize(n3, 0.0);
-            kcol.fill(0.0);
             krel.add_theta_column(z / 3, 1.0, &mut kcol);
             k_released = kcol[z];
             for i in 0..n3 {
@@ -425,50 +466,24 @@ impl ChainSolve {
                 }
             }
         }
+        let knz: Vec<usize> = (0..n3).filter(|&i| released.is_some() && kcol[i] != 0.0).collect();
+        let kdot = |x: &[f64]| -> f64 { knz.iter().map(|&i| kcol[i] * x[i]).sum() };
 
         // Factor K_NN.
         let scale = krel.max_diag().max(f64::MIN_POSITIVE);
         self.factor.factor_masked(krel, &zfixed, scale).ok()?;
-        let factor = &self.factor;
-        let clear_fixed = |x: &mut [f64]| {
-            for i in 0..n3 {
-                if zfixed[i] {
-                    x[i] = 0.0;
-                }
-            }
-        };
-        let solve = |mut x: Vec<f64>| -> Vec<f64> {
-            clear_fixed(&mut x);
-            factor.solve_in_place(&mut x);
-            x
-        };
-        // One multi-column solve: y0 = K^-1 b, Y = K^-1 K_NR and Z = K^-1 C_N^T
-        // (a row's C_N: ones on its chords' component), every column written
-        // whole into a reused vector.
-        let mut pool = std::mem::take(&mut self.cols);
-        let mut column = || -> Vec<f64> {
-            let mut v = pool.pop().unwrap_or_default();
-            v.resize(n3, 0.0);
-            v
-        };
-        // The prescribed rotations move the right-hand side by -K_zF g_F.
-        let mut b = column();
-        b.copy_from_slice(&b0);
-        for &(v, gv) in &turns {
-            krel.add_theta_column(v, -gv, &mut b);
-        }
-        let b_z = released.map_or(0.0, |z| b[z]);
-        clear_fixed(&mut b);
-        let mut cols: Vec<Vec<f64>> = vec![b];
+        // One multi-column solve: Y = K^-1 K_NR and Z = K^-1 C_N^T (a row's
+        // C_N: ones on its chords' component).
+        let mut cols: Vec<Vec<f64>> = Vec::new();
         if released.is_some() {
-            let mut y = column();
+            let mut y = self.column(n3);
             y.copy_from_slice(&kcol);
             cols.push(y);
         }
         let zrows: Vec<usize> = (0..rows.len()).filter(|&c| rows[c].upto > 0).collect();
         for &c in &zrows {
             let (comp, upto) = (rows[c].comp, rows[c].upto.min(n));
-            let mut col = column();
+            let mut col = self.column(n3);
             col.fill(0.0);
             for v in 0..upto {
                 let i = 3 * v + 1 + comp;
@@ -480,19 +495,14 @@ impl ChainSolve {
         }
         {
             let mut views: Vec<&mut [f64]> = cols.iter_mut().map(|c| c.as_mut_slice()).collect();
-            factor.solve_many(&mut views);
+            self.factor.solve_many(&mut views);
         }
         let mut cols = cols.into_iter();
-        let first_y0 = cols.next().expect("y0");
         let ycol = released.map(|_| cols.next().expect("Y"));
         let mut zcols: Vec<Option<Vec<f64>>> = vec![None; rows.len()];
         for &c in &zrows {
             zcols[c] = cols.next();
         }
-        // The products of the released rotation's column (a handful of
-        // entries) with a vector.
-        let knz: Vec<usize> = (0..n3).filter(|&i| released.is_some() && kcol[i] != 0.0).collect();
-        let kdot = |x: &[f64]| -> f64 { knz.iter().map(|&i| kcol[i] * x[i]).sum() };
 
         // The dense system: unknowns [base x, base y, released?, multipliers].
         let nr = 2 + usize::from(released.is_some());
@@ -553,9 +563,66 @@ impl ChainSolve {
         }
         let neg_t = eig.eigenvalues.iter().filter(|&&l| l < 0.0).count();
         let negative = (self.factor.negative + neg_t).checked_sub(nc)?;
-        if negative > 0 {
-            return Some(negative);
+        if negative == 0 {
+            self.prepared =
+                Some(Prepared { fixed: fixed.to_vec(), rows, zfixed, released, kcol, knz, ycol, zcols, nr, d, eig });
         }
+        Some(negative)
+    }
+
+    /// The step for one right-hand side from the prepared factor.
+    fn solve_prepared(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>, dq: &mut [f64], refine: bool) -> Option<usize> {
+        let n = krel.n();
+        let n3 = 3 * n;
+        let mut y0 = self.column(n3);
+        let mut rho = self.column(n3);
+        let mut b0 = std::mem::take(&mut self.b0);
+        let p = self.prepared.as_ref()?;
+        let Prepared { fixed, rows, zfixed, released, kcol, knz, ycol, zcols, nr, d, eig, .. } = p;
+        let (fixed, released, nr) = (fixed.as_slice(), *released, *nr);
+        let size = nr + rows.len();
+        let nc = rows.len();
+        let factor = &self.factor;
+        let g_at = |i: usize| g.map_or(0.0, |g| if fixed[i] { g[i] } else { 0.0 });
+        let kdot = |x: &[f64]| -> f64 { knz.iter().map(|&i| kcol[i] * x[i]).sum() };
+        let clear_fixed = |x: &mut [f64]| {
+            for i in 0..n3 {
+                if zfixed[i] {
+                    x[i] = 0.0;
+                }
+            }
+        };
+        let solve = |mut x: Vec<f64>| -> Vec<f64> {
+            clear_fixed(&mut x);
+            factor.solve_in_place(&mut x);
+            x
+        };
+        // The rows' prescribed increments.
+        let gr: Vec<f64> = rows.iter().map(|row| if row.base { g_at(3 * row.upto + row.comp) } else { 0.0 }).collect();
+
+        // Right-hand side -(T^T r): rotations' residual as it is; a chord's,
+        // the forces on every vertex past it; the base's, all of them.
+        // (the last vertex's chord moves no vertex: its entries are zero)
+        b0.resize(n3, 0.0);
+        let mut suffix = [0.0f64; 2];
+        for v in (0..n).rev() {
+            b0[3 * v] = -r[3 * v + 2];
+            b0[3 * v + 1] = -suffix[0];
+            b0[3 * v + 2] = -suffix[1];
+            suffix[0] += r[3 * v];
+            suffix[1] += r[3 * v + 1];
+        }
+        let b_base = [-suffix[0], -suffix[1]];
+        // The prescribed rotations move the right-hand side by -K_zF g_F.
+        y0.copy_from_slice(&b0);
+        for v in 0..n {
+            if fixed[3 * v + 2] && g_at(3 * v + 2) != 0.0 {
+                krel.add_theta_column(v, -g_at(3 * v + 2), &mut y0);
+            }
+        }
+        let b_z = released.map_or(0.0, |z| y0[z]);
+        clear_fixed(&mut y0);
+        factor.solve_in_place(&mut y0);
 
         // The bordered system solved from y0 = K^-1 b, for the released
         // rotation's right-hand side `b_z`, the base's `bb` and the rows'
@@ -568,7 +635,7 @@ impl ChainSolve {
             if released.is_some() {
                 rhs[2] = b_z - kdot(&y0);
             }
-            for (c, dot) in row_dots(&rows, n, &y0).into_iter().enumerate() {
+            for (c, dot) in row_dots(rows, n, &y0).into_iter().enumerate() {
                 rhs[nr + c] = -gr[c] + dot;
             }
             let rs = DVector::from_fn(size, |i, _| d[i] * rhs[i]);
@@ -579,7 +646,7 @@ impl ChainSolve {
             // dz_N = y0 - Y dz_R + Z l, in one pass over the columns, which
             // also measures y0 and dz.
             let mut terms: Vec<(&[f64], f64)> = Vec::new();
-            if let Some(y) = &ycol {
+            if let Some(y) = ycol {
                 terms.push((y, -u[2]));
             }
             for (c, z) in zcols.iter().enumerate() {
@@ -609,36 +676,48 @@ impl ChainSolve {
         // soft curve (the free response y0 to the residual, less that to the
         // constraint forces), so when they do, one step of iterative
         // refinement follows: at 100,000 unit segments it takes the
-        // linearised residual from 1e-11 to 1e-16.
-        let residual = |dz: &[f64], u: &[f64], b: &[f64], bb: [f64; 2], gr: &[f64]| -> (Vec<f64>, [f64; 2], Vec<f64>) {
-            let mut kd = vec![0.0; n3];
-            krel.mul_vec(dz, &mut kd);
-            let mut rho: Vec<f64> = (0..n3).map(|i| b[i] - kd[i]).collect();
-            let mut rb = bb;
-            let mut rg = vec![0.0; nc];
-            let dots = row_dots(&rows, n, dz);
-            for (c, row) in rows.iter().enumerate() {
-                let l = u[nr + c];
-                for i in row.chords(n) {
-                    rho[i] += l;
+        // linearised residual from 1e-11 to 1e-16. (It also corrects a
+        // factor made at a nearby configuration toward this tangent.)
+        let residual = |dz: &[f64], u: &[f64], b: &[f64], bb: [f64; 2], gr: &[f64], rho: &mut [f64]| -> ([f64; 2], Vec<f64>) {
+            // rho = b - K dz + C^T l: the multipliers' forces on a chord are
+            // those of the rows that cover it, summed from the last chord.
+            krel.mul_vec(dz, rho);
+            let mut order: Vec<usize> = (0..nc).collect();
+            order.sort_by_key(|&c| std::cmp::Reverse(rows[c].upto.min(n)));
+            let mut pending = order.into_iter().peekable();
+            let mut force = [0.0f64; 2];
+            for v in (0..n).rev() {
+                while let Some(&c) = pending.peek() {
+                    if rows[c].upto.min(n) <= v {
+                        break;
+                    }
+                    force[rows[c].comp] += u[nr + c];
+                    pending.next();
                 }
+                rho[3 * v] = b[3 * v] - rho[3 * v];
+                rho[3 * v + 1] = b[3 * v + 1] - rho[3 * v + 1] + force[0];
+                rho[3 * v + 2] = b[3 * v + 2] - rho[3 * v + 2] + force[1];
+            }
+            let mut rb = bb;
+            let dots = row_dots(rows, n, dz);
+            let mut rg = vec![0.0; nc];
+            for (c, row) in rows.iter().enumerate() {
                 let base = if row.base { u[row.comp] } else { 0.0 };
                 if row.base {
-                    rb[row.comp] += l;
+                    rb[row.comp] += u[nr + c];
                 }
                 rg[c] = gr[c] - dots[c] - base;
             }
-            (rho, rb, rg)
+            (rb, rg)
         };
-        let gr: Vec<f64> = rows.iter().map(|row| row.g).collect();
-        let (mut dz, mut u, cancelled) = bordered(first_y0, b_z, b_base, &gr);
+        let (mut dz, mut u, cancelled) = bordered(y0, b_z, b_base, &gr);
         for v in 0..n {
             if fixed[3 * v + 2] {
                 dz[3 * v] = g_at(3 * v + 2);
             }
         }
-        if cancelled > 1e3 {
-            let (rho, rb, rg) = residual(&dz, &u, &b0, b_base, &gr);
+        if refine || cancelled > 1e3 {
+            let (rb, rg) = residual(&dz, &u, &b0, b_base, &gr, &mut rho);
             let rho_z = released.map_or(0.0, |z| rho[z]);
             let (cz, cu, _) = bordered(solve(rho), rho_z, rb, &rg);
             for i in 0..n3 {
@@ -647,6 +726,7 @@ impl ChainSolve {
                 }
             }
             u.iter_mut().zip(&cu).for_each(|(a, b)| *a += b);
+            rho = cz;
         }
         // Positions are the base plus the chords before them; prescribed
         // values exactly as given.
@@ -662,12 +742,9 @@ impl ChainSolve {
             y += dz[3 * v + 2];
         }
         // The vectors go back for the next call.
-        self.zfixed = zfixed;
         self.b0 = b0;
-        self.kcol = kcol;
-        self.cols.push(dz);
-        self.cols.extend(ycol);
-        self.cols.extend(zcols.into_iter().flatten());
+        self.pool.push(dz);
+        self.pool.push(rho);
         finite.then_some(0)
     }
 }
@@ -687,7 +764,7 @@ mod tests {
             .iter()
             .rev()
             .enumerate()
-            .map(|(k, &upto)| Row { comp: k % 2, upto, base: true, g: 0.0 })
+            .map(|(k, &upto)| Row { comp: k % 2, upto, base: true })
             .collect();
         let dots = row_dots(&rows, n, &x);
         for (row, dot) in rows.iter().zip(dots) {

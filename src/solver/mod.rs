@@ -367,7 +367,10 @@ impl Solver {
         self.assemble(&self.displacements(state.as_slice()), true);
         let zero = vec![0.0; 3 * self.n];
         let mut step = vec![0.0; 3 * self.n];
-        if let Some(negative) = self.chain.step(&self.krel, &zero, None, &fixed, &mut step) {
+        let chained = self.chain.step(&self.krel, &zero, None, &fixed, &mut step);
+        // (a factor at this state is no predictor for the next solve's start)
+        self.chain.forget();
+        if let Some(negative) = chained {
             return Ok(negative);
         }
         self.factor_eliminated(&fixed, false)?;
@@ -616,6 +619,15 @@ impl Solver {
     /// sub-steps, then loads, with arc-length continuation past limit points.
     /// On failure nothing is changed and the error says why.
     pub fn solve(&mut self, step: Step<'_>) -> Result<Equilibrium, SolveError> {
+        let result = self.solve_from(step);
+        if result.is_err() {
+            // the factors of a failed search are of states far from any kept one
+            self.chain.forget();
+        }
+        result
+    }
+
+    fn solve_from(&mut self, step: Step<'_>) -> Result<Equilibrium, SolveError> {
         let n = self.n;
         step.from.check_fits_count(n)?;
         step.constraints.validate(n)?;
@@ -626,7 +638,11 @@ impl Solver {
         let from = step.from.as_slice();
         let mut q = match &self.last {
             Some((state, u)) if same_bits(state, from) => u.clone(),
-            _ => self.displacements(from),
+            _ => {
+                // (nor is the factor the latest solve ended with near)
+                self.chain.forget();
+                self.displacements(from)
+            }
         };
         let mut fixed = vec![false; 3 * n];
         let mut target = q.clone();
@@ -897,7 +913,10 @@ impl Solver {
         for i in 0..n3 {
             dc[i] = if fixed[i] { trial[i] - q[i] } else { 0.0 };
         }
-        let chained = self.chain.step(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
+        // The factor of the Newton iteration that led to `q` (one step from
+        // it) serves the predictor if there is one; else a fresh one.
+        let again = self.chain.step_again(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
+        let chained = again || self.chain.step(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
         let factored = chained || {
             // the plain elimination: rhs = -(r_f + K_fc dq_c)
             self.absolute_tangent();
@@ -1036,6 +1055,10 @@ impl Solver {
             // definite; else the plain elimination with modified pivots,
             // which also gives directions of negative curvature.
             let chained = self.chain.step(&self.krel, &r, None, fixed, &mut step) == Some(0);
+            if !chained {
+                // (the chain solve's factor, if any, is of an earlier iterate)
+                self.chain.forget();
+            }
             let ok = chained || {
                 let ok = self.factor_eliminated(fixed, true).is_ok();
                 if ok && !self.factor.is_positive_definite() {
