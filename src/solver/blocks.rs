@@ -88,31 +88,6 @@ impl BlockTridiag {
         }
     }
 
-    /// `sum_j |K_ij| m(j)` for one row `i`, with `m(j) >= 0` a magnitude per
-    /// column.
-    pub fn abs_row_dot(&self, i: usize, m: impl Fn(usize) -> f64) -> f64 {
-        let (v, r) = (i / 3, i % 3);
-        let n = self.n();
-        let row = |b: &Matrix3<f64>, c: usize| -> f64 { (0..3).map(|k| b[(r, k)].abs() * m(3 * c + k)).sum() };
-        let col = |b: &Matrix3<f64>, c: usize| -> f64 { (0..3).map(|k| b[(k, r)].abs() * m(3 * c + k)).sum() };
-        let mut acc = row(&self.diag[v], v);
-        if v > 0 {
-            acc += row(&self.lower[v - 1], v - 1);
-        }
-        if v + 1 < n {
-            acc += col(&self.lower[v], v + 1);
-        }
-        if let Some(c) = &self.corner {
-            if v == n - 1 {
-                acc += row(c, 0);
-            }
-            if v == 0 {
-                acc += col(c, n - 1);
-            }
-        }
-        acc
-    }
-
     /// Replaces the rows and columns of the masked dofs by those of a scaled
     /// identity (elimination of prescribed dofs, keeping the pattern).
     pub fn apply_dirichlet(&mut self, fixed: &[bool], scale: f64) {
