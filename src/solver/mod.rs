@@ -550,6 +550,11 @@ impl Solver {
             if fixed[i] || a <= allowed + cheap_floor {
                 continue;
             }
+            // Once convergence has failed, only the looser test is left, and
+            // the cheap floor decides it for most dofs.
+            if !converged && a <= 1e-7 * scale + 8.0 * cheap_floor {
+                continue;
+            }
             let v = i / 3;
             if floors.is_none_or(|(w, _)| w != v) {
                 floors = Some((v, self.round_off_floor(v, q)));
