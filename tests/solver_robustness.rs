@@ -588,3 +588,53 @@ fn inertia_query_counts_like_dense_eigenvalues() {
     }
     assert!(circle_counts[0] == 0 && circle_counts[2] > 0, "circle counts {circle_counts:?}");
 }
+
+/// On an indefinite tangent (a clamped rod held compressed and slightly
+/// bent) the chain solve refuses the plain Newton step, reporting the
+/// inertia, and its modified step is a descent direction of the energy that
+/// leaves the prescribed dofs where they are: the directional derivative
+/// `r . dq` is negative (checked against the energy itself by central
+/// differences).
+#[test]
+fn modified_chain_step_descends_on_an_indefinite_tangent() {
+    use flexcurve::solver::chain::ChainSolve;
+    let n = 60;
+    let curve = straight(n, 1.0);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let q: Vec<f64> = (0..n)
+        .flat_map(|i| {
+            let x = i as f64 / (n - 1) as f64;
+            [i as f64 * 0.9, 0.3 * (std::f64::consts::PI * x).sin() * (1.0 - x), 0.02 * (7.0 * x).sin()]
+        })
+        .collect();
+    let st = State::from_vec(q.clone()).unwrap();
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    cons.set(n - 1, Dof::X, st.point(n - 1).x);
+    cons.set(n - 1, Dof::Y, st.point(n - 1).y);
+    let fixed: Vec<bool> = (0..3 * n).map(|i| cons.is_set(i / 3, [Dof::X, Dof::Y, Dof::Theta][i % 3])).collect();
+    let kc = solver.chain_tangent(&q);
+    let mut r = solver.internal_forces(&q);
+    for i in 0..3 * n {
+        if fixed[i] {
+            r[i] = 0.0;
+        }
+    }
+    let mut chain = ChainSolve::default();
+    let mut dq = vec![0.0; 3 * n];
+    let negative = chain.step(&kc, &r, None, &fixed, &mut dq).expect("the chain solve applies");
+    assert!(negative > 0, "the compressed rod's tangent must be indefinite");
+    assert_eq!(solver.negative_eigenvalues(&st, &cons), Ok(negative));
+    assert!(chain.step_modified(&kc, &r, &fixed, &mut dq), "a modified step exists");
+    for i in 0..3 * n {
+        if fixed[i] {
+            assert_eq!(dq[i], 0.0, "prescribed dof {i} moved");
+        }
+    }
+    let slope: f64 = r.iter().zip(&dq).map(|(a, b)| a * b).sum();
+    let h = 1e-6 / dq.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let at = |t: f64| solver.strain_energy(&q.iter().zip(&dq).map(|(a, b)| a + t * b).collect::<Vec<_>>());
+    let fd = (at(h) - at(-h)) / (2.0 * h);
+    assert!(slope < 0.0, "not a descent direction: slope {slope}");
+    assert!((fd - slope).abs() <= 1e-4 * slope.abs(), "slope {slope} but the energy's is {fd}");
+}

@@ -202,6 +202,18 @@ impl ChainFactor {
     /// pivots' singularity test). On a closed curve `fixed[0]` (`theta_0`)
     /// must be set, else [`ChainFactorError::Cycle`].
     pub fn factor_masked(&mut self, k: &ChainTangent, fixed: &[bool], scale: f64) -> Result<(), ChainFactorError> {
+        self.factor_with(k, fixed, scale, false)
+    }
+
+    /// [`ChainFactor::factor_masked`] with negative pivot eigenvalues
+    /// replaced by their magnitude (see [`invert_pivot`]): the factor of a
+    /// positive definite matrix near the tangent, whose step is a descent
+    /// direction; `negative` counts the negative pivot eigenvalues met.
+    pub fn factor_masked_modified(&mut self, k: &ChainTangent, fixed: &[bool], scale: f64) -> Result<(), ChainFactorError> {
+        self.factor_with(k, fixed, scale, true)
+    }
+
+    fn factor_with(&mut self, k: &ChainTangent, fixed: &[bool], scale: f64, modify: bool) -> Result<(), ChainFactorError> {
         let n = k.n();
         if k.corner.is_some() && !fixed[0] {
             return Err(ChainFactorError::Cycle);
@@ -223,7 +235,7 @@ impl ChainFactor {
                 }
             }
             d[(0, 0)] -= schur;
-            let (pinv, neg, _) = invert_pivot(&d, scale, false).ok_or(ChainFactorError::Singular { vertex: v })?;
+            let (pinv, neg, _) = invert_pivot(&d, scale, modify).ok_or(ChainFactorError::Singular { vertex: v })?;
             self.negative += neg;
             self.pinv.push(pinv);
             if v + 1 < n {
@@ -359,6 +371,8 @@ pub struct ChainSolve {
 struct Prepared {
     /// The mask it was prepared for.
     fixed: Vec<bool>,
+    /// Whether its factor is of the modified (positive definite) tangent.
+    modified: bool,
     rows: Vec<Row>,
     zfixed: Vec<bool>,
     released: Option<usize>,
@@ -384,11 +398,25 @@ impl ChainSolve {
     /// constraint rows, a singular factor or border), so that the caller
     /// falls back to the plain elimination.
     pub fn step(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64]) -> Option<usize> {
-        let negative = self.prepare(krel, fixed)?;
+        let negative = self.prepare(krel, fixed, false)?;
         if negative > 0 {
             return Some(negative);
         }
         self.solve_prepared(krel, r, g, dq, false)
+    }
+
+    /// A modified Newton step for an indefinite tangent: [`ChainSolve::step`]
+    /// with `K_NN`'s negative pivot eigenvalues replaced by their magnitude,
+    /// a descent direction for the constrained problem; `false` (nothing
+    /// written) when the modified system is not positive definite on the
+    /// constraints either (the released rotation's part) or the solve does
+    /// not apply.
+    pub fn step_modified(&mut self, krel: &ChainTangent, r: &[f64], fixed: &[bool], dq: &mut [f64]) -> bool {
+        if self.prepare(krel, fixed, true) != Some(0) {
+            return false;
+        }
+        // no refinement: it would pull the step back toward the true tangent's
+        self.solve_prepared(krel, r, None, dq, false) == Some(0)
     }
 
     /// [`ChainSolve::step`] with the factor of the latest one that found the
@@ -396,7 +424,7 @@ impl ChainSolve {
     /// `None` if there is none. A step from a factor made at a nearby
     /// configuration (a predictor from the previous equilibrium, say).
     pub fn step_again(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64]) -> Option<usize> {
-        if !self.prepared.as_ref().is_some_and(|p| p.fixed == fixed) {
+        if !self.prepared.as_ref().is_some_and(|p| !p.modified && p.fixed == fixed) {
             return None;
         }
         // one refinement against this tangent always: the factor is of
@@ -419,7 +447,7 @@ impl ChainSolve {
     /// Factors `K_NN` for the mask `fixed` and prepares the dense system;
     /// returns the inertia of the tangent on the free dofs (a prepared factor
     /// is kept only when it is zero).
-    fn prepare(&mut self, krel: &ChainTangent, fixed: &[bool]) -> Option<usize> {
+    fn prepare(&mut self, krel: &ChainTangent, fixed: &[bool], modify: bool) -> Option<usize> {
         let n = krel.n();
         let closed = krel.corner.is_some();
         let n3 = 3 * n;
@@ -471,7 +499,11 @@ impl ChainSolve {
 
         // Factor K_NN.
         let scale = krel.max_diag().max(f64::MIN_POSITIVE);
-        self.factor.factor_masked(krel, &zfixed, scale).ok()?;
+        if modify {
+            self.factor.factor_masked_modified(krel, &zfixed, scale).ok()?;
+        } else {
+            self.factor.factor_masked(krel, &zfixed, scale).ok()?;
+        }
         // One multi-column solve: Y = K^-1 K_NR and Z = K^-1 C_N^T (a row's
         // C_N: ones on its chords' component).
         let mut cols: Vec<Vec<f64>> = Vec::new();
@@ -562,10 +594,24 @@ impl ChainSolve {
             return None;
         }
         let neg_t = eig.eigenvalues.iter().filter(|&&l| l < 0.0).count();
-        let negative = (self.factor.negative + neg_t).checked_sub(nc)?;
+        // (a modified factor is positive definite: only T's part counts)
+        let neg_k = if modify { 0 } else { self.factor.negative };
+        let negative = (neg_k + neg_t).checked_sub(nc)?;
         if negative == 0 {
-            self.prepared =
-                Some(Prepared { fixed: fixed.to_vec(), rows, zfixed, released, kcol, knz, ycol, zcols, nr, d, eig });
+            self.prepared = Some(Prepared {
+                fixed: fixed.to_vec(),
+                modified: modify,
+                rows,
+                zfixed,
+                released,
+                kcol,
+                knz,
+                ycol,
+                zcols,
+                nr,
+                d,
+                eig,
+            });
         }
         Some(negative)
     }

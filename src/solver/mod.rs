@@ -1059,14 +1059,20 @@ impl Solver {
             // The accurate solve when the constrained tangent is positive
             // definite; else the plain elimination with modified pivots,
             // which also gives directions of negative curvature.
-            let chained = self.chain.step(&self.krel, &r, None, fixed, &mut step) == Some(0);
+            let chain_negative = self.chain.step(&self.krel, &r, None, fixed, &mut step);
+            let chained = chain_negative == Some(0);
             if !chained {
                 // (the chain solve's factor, if any, is of an earlier iterate)
                 self.chain.forget();
             }
             let ok = chained || {
                 let ok = self.factor_eliminated(fixed, true).is_ok();
-                if ok && !self.factor.is_positive_definite() {
+                // Its direction of negative curvature; away from equilibrium
+                // only if its inertia agrees with the chain solve's (on a long
+                // curve its round-off can make up negative pivots by the
+                // hundred, and their directions lead nowhere).
+                let trusted = res.converged || chain_negative.is_none_or(|k| k == self.factor.negative);
+                if ok && !self.factor.is_positive_definite() && trusted {
                     negative_dir = self.factor.negative_direction();
                 }
                 ok
@@ -1096,6 +1102,11 @@ impl Solver {
                 }
             }
             let exact = ok && negative_dir.is_none();
+            // Indefinite, as the chain solve's accurate inertia says: its
+            // modified step (descent, and accurate on long curves, where the
+            // plain factorisation's is not) rather than the plain one's.
+            let chained = chained
+                || (chain_negative.is_some_and(|k| k > 0) && self.chain.step_modified(&self.krel, &r, fixed, &mut step));
             if !ok && !chained {
                 // Singular pivots: shift the diagonal until it factors.
                 let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
