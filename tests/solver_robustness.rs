@@ -272,10 +272,14 @@ fn failures_are_values() {
 /// condition number near 1e17): the solve converges on the true residual,
 /// down to the floor that the resolution of the stored coordinates allows,
 /// and its answer agrees with the same rod solved on a 10x coarser chain
-/// (the discretisation error of the coarse chain bounds the difference).
+/// (the discretisation error of the coarse chain bounds the difference),
+/// in a few iterations: the predictor's rotations follow its chords (a
+/// linear predictor's are off by about slope^3 / 3, which against the
+/// bending stiffness of short segments made the predicted state's tangent
+/// indefinite; it took 71 iterations at 10,000 vertices).
 /// (100,000 vertices of this rod, segments a thousandth of its thickness,
-/// converge slowly and only to a relative residual near 1e-3: see the
-/// issue notes.)
+/// take about 90 iterations and reach a relative residual near 1e-3 only:
+/// see the issue notes.)
 #[test]
 fn long_chain_converges_on_the_true_residual() {
     let len = 100.0;
@@ -291,6 +295,7 @@ fn long_chain_converges_on_the_true_residual() {
         c.set(mid, Dof::Y, 2.0);
         let rest = State::rest(&curve);
         let eq = solver.solve(step(&rest, &c)).unwrap_or_else(|e| panic!("{n} vertices: {e}"));
+        assert!(eq.report.iterations <= 12, "{n} vertices: {} iterations", eq.report.iterations);
         assert_eq!(eq.state.point(mid).y, 2.0);
         let g = solver.internal_forces(eq.state.as_slice());
         let reaction = g[3 * mid + 1].abs();

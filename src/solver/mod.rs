@@ -913,7 +913,7 @@ impl Solver {
         let n3 = q.len();
         // Predictor: K_ff dq_f = -(r_f + K_fc dq_c) at the previous equilibrium.
         let energy = self.assemble_cached(q);
-        let Buffers { mut r, step: mut rhs, trial: mut dc, work } = std::mem::take(&mut self.buffers).sized(n3);
+        let Buffers { mut r, step: mut rhs, trial: mut dc, mut work } = std::mem::take(&mut self.buffers).sized(n3);
         self.residual(energy, q, f, fixed, &mut r);
         for i in 0..n3 {
             dc[i] = if fixed[i] { trial[i] - q[i] } else { 0.0 };
@@ -948,6 +948,9 @@ impl Solver {
                         trial[i] = q[i] + rhs[i];
                     }
                 }
+                if self.model != ModelKind::Linear {
+                    self.turn_with_chords(q, trial, fixed, &mut work);
+                }
             }
         }
         self.buffers = Buffers { r, step: rhs, trial: dc, work };
@@ -956,6 +959,36 @@ impl Solver {
         }
         self.newton_within(trial, fixed, f, report, budget)?;
         Ok(self.model == ModelKind::Linear || self.max_relative_rotation_change(q, trial) <= 1.5)
+    }
+
+    /// Corrects the free rotations of a linear prediction `trial` from `q`
+    /// by how far its chords really turned beyond their linearised turn
+    /// (`atan2(c x c', c . c')` against `c x dc / |c|^2`), averaged over the
+    /// chords at the vertex. The linear predictor turns a vertex by the
+    /// linearised turn of its chords, so a rod bent by a slope `s` gets
+    /// rotations off by about `s^3 / 3`: against a bending stiffness `3 EI /
+    /// l0` per element, moments that grow as the segments shrink (on a fine
+    /// rod they made the predicted state's tangent indefinite by the
+    /// thousand). `acc` is working storage of `3 n` entries.
+    fn turn_with_chords(&self, q: &[f64], trial: &mut [f64], fixed: &[bool], acc: &mut [f64]) {
+        acc.fill(0.0);
+        for (&(a, b), q0) in self.pairs.iter().zip(&self.rest_local) {
+            let (c0, c1) = (local_q(q0, q, a, b), local_q(q0, trial, a, b));
+            let (cx, cy, nx, ny) = (c0[3], c0[4], c1[3], c1[4]);
+            let (dx, dy) = (nx - cx, ny - cy);
+            let turned = (cx * ny - cy * nx).atan2(cx * nx + cy * ny);
+            let linear = (cx * dy - cy * dx) / (cx * cx + cy * cy);
+            for v in [a, b] {
+                acc[3 * v] += turned - linear;
+                acc[3 * v + 1] += 1.0;
+            }
+        }
+        for v in 0..self.n {
+            let i = 3 * v + 2;
+            if !fixed[i] && acc[3 * v + 1] > 0.0 {
+                trial[i] += acc[3 * v] / acc[3 * v + 1];
+            }
+        }
     }
 
     /// Largest change of an element's relative rotation between two states:
