@@ -971,22 +971,30 @@ impl Solver {
     /// rod they made the predicted state's tangent indefinite by the
     /// thousand). `acc` is working storage of `3 n` entries.
     fn turn_with_chords(&self, q: &[f64], trial: &mut [f64], fixed: &[bool], acc: &mut [f64]) {
-        acc.fill(0.0);
-        for (&(a, b), q0) in self.pairs.iter().zip(&self.rest_local) {
+        // acc[e]: how much further than linearised element e's chord turned
+        for (e, (&(a, b), q0)) in self.pairs.iter().zip(&self.rest_local).enumerate() {
             let (c0, c1) = (local_q(q0, q, a, b), local_q(q0, trial, a, b));
             let (cx, cy, nx, ny) = (c0[3], c0[4], c1[3], c1[4]);
             let (dx, dy) = (nx - cx, ny - cy);
+            // (atan2 for every turn: which side a rod pushed exactly along
+            // its axis buckles to is decided by round-off, and the paper's
+            // figure 3 script depends on it)
             let turned = (cx * ny - cy * nx).atan2(cx * nx + cy * ny);
-            let linear = (cx * dy - cy * dx) / (cx * cx + cy * cy);
-            for v in [a, b] {
-                acc[3 * v] += turned - linear;
-                acc[3 * v + 1] += 1.0;
-            }
+            acc[e] = turned - (cx * dy - cy * dx) / (cx * cx + cy * cy);
         }
+        // vertex v sits between elements v - 1 and v (element n - 1 closes a
+        // closed curve at vertex 0)
+        let ne = self.pairs.len();
         for v in 0..self.n {
             let i = 3 * v + 2;
-            if !fixed[i] && acc[3 * v + 1] > 0.0 {
-                trial[i] += acc[3 * v] / acc[3 * v + 1];
+            if fixed[i] {
+                continue;
+            }
+            let before = if v > 0 { Some(v - 1) } else { (ne == self.n).then(|| ne - 1) };
+            let after = (v < ne).then_some(v);
+            let (sum, count) = [before, after].into_iter().flatten().fold((0.0, 0.0), |(s, c), e| (s + acc[e], c + 1.0));
+            if count > 0.0 {
+                trial[i] += sum / count;
             }
         }
     }
