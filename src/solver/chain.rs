@@ -701,16 +701,21 @@ impl ChainSolve {
                 }
             }
             let mut dz = y0;
-            let (mut y0_max, mut dz_max) = (0.0f64, 0.0f64);
-            for (i, x) in dz.iter_mut().enumerate() {
-                let mut acc = *x;
-                y0_max = if acc.abs() > y0_max { acc.abs() } else { y0_max };
-                for &(col, coef) in &terms {
-                    acc += col[i] * coef;
+            let bigger = |m: f64, v: &f64| if v.abs() > m { v.abs() } else { m };
+            let y0_max = dz.iter().fold(0.0f64, bigger);
+            // one pass per column, in chunks the compiler can vectorise
+            for &(col, coef) in &terms {
+                for (x, c) in dz.chunks_exact_mut(4).zip(col.chunks_exact(4)) {
+                    for k in 0..4 {
+                        x[k] += c[k] * coef;
+                    }
                 }
-                dz_max = if acc.abs() > dz_max { acc.abs() } else { dz_max };
-                *x = acc;
+                let tail = dz.len() / 4 * 4;
+                for (x, c) in dz[tail..].iter_mut().zip(&col[tail..]) {
+                    *x += c * coef;
+                }
             }
+            let mut dz_max = dz.iter().fold(0.0f64, bigger);
             if let Some(z) = released {
                 dz[z] = u[2];
                 dz_max = dz_max.max(u[2].abs());
