@@ -643,3 +643,111 @@ fn modified_chain_step_descends_on_an_indefinite_tangent() {
     assert!(slope < 0.0, "not a descent direction: slope {slope}");
     assert!((fd - slope).abs() <= 1e-4 * slope.abs(), "slope {slope} but the energy's is {fd}");
 }
+
+
+// A twisted, dragged end that snaps: a sub-step is rejected (a jump) and
+// retried at half the size. The retry's predictor must not reuse the factor
+// of the rejected attempt (found by review: with it, this solve ended 5.0
+// away, on another stable equilibrium). The reference is the same solve
+// without factor reuse, and the equilibrium the solver reached before the
+// reuse existed (commit 84c7ef6, energy 5.299).
+const SNAP_PTS: [(f64, f64); 11] = [(0.5795109858705767, 1.2817214911428296), (-0.6414672496586882, 1.301378527340608), (-1.3224595068074363, 0.40015766564876276), (-2.1307390918610047, -0.5423079152835897), (-3.5263714101020183, -1.360844222565846), (-3.6418495827645954, -3.0237568633634666), (-4.989927338901935, -3.9514645991155612), (-5.305362508769954, -4.676642349399456), (-4.874347876505195, -5.268162941049438), (-4.971450231218752, -6.911150867241841), (-5.431064334645005, -7.2600471552729715)];
+const SNAP_START: [f64; 33] = [0.5795109858705767, 1.2817214911428296, 0.0, -1.1315553108777645, 1.0185207593994234, 0.10240724407318541, -2.218460194988079, -0.23004600050305835, -0.15387485401845252, -3.5869651799436113, -1.4497282716857027, -0.0746302102720901, -5.744542190036286, -2.4170883920470625, -0.3409616061727093, -7.063401931796786, -4.439395999677545, -0.3742105253848119, -9.23342540032445, -5.454476390980692, -0.1446798144109312, -9.833467091011013, -6.42798773833818, -0.06326461999723744, -9.34818888754781, -6.871181420212348, 0.5786786063149675, -9.23428494556494, -6.797639185629957, 3.8321359490970983, -9.282607757740836, -6.374828211455665, 4.471041785688508];
+/// 84c7ef6's equilibrium after the solve.
+const SNAP_END: [f64; 33] = [0.5795109858705767, 1.2817214911428296, 0.0, -0.9523558465683013, 1.145068223765421, 0.059642401794563156, -1.9046678436325222, 0.029262459228322657, -0.12529045433814212, -3.100944171211333, -1.0651153562636204, -0.08909379457246883, -5.020987073486845, -1.9133386355972628, -0.2560632579938966, -5.714959054742608, -3.881325033938788, 0.00030772211018718665, -6.131503588470787, -5.644677620350543, 1.7525328598019385, -5.716978866852482, -5.409940662332002, 3.2479847112877036, -6.525341033525427, -5.2012900158488575, 4.338908796200812, -8.466988170118938, -5.7299725358441895, 5.552161231155743, -9.18731870813247, -5.7535715085426276, 5.744294660478853];
+
+#[test]
+fn a_rejected_substep_leaves_no_factor_behind() {
+    let curve = Curve::new(SNAP_PTS.iter().map(|&(x, y)| Point::new(x, y)).collect(), false).unwrap();
+    let mut cons = Constraints::new();
+    cons.set(0, Dof::X, SNAP_PTS[0].0);
+    cons.set(0, Dof::Y, SNAP_PTS[0].1);
+    cons.set(0, Dof::Theta, 0.0);
+    cons.set(10, Dof::X, -9.18731870813247);
+    cons.set(10, Dof::Y, -5.7535715085426276);
+    cons.set(10, Dof::Theta, 5.744294660478853);
+    let from = State::from_vec(SNAP_START.to_vec()).unwrap();
+    let mut ends = Vec::new();
+    for reuse in [true, false] {
+        let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+        solver.options.reuse_factor = reuse;
+        let eq = solver.solve(step(&from, &cons)).unwrap();
+        assert!(eq.report.substeps > 1, "the case must reject a sub-step");
+        ends.push(eq.state.as_slice().to_vec());
+    }
+    for (k, end) in ends.iter().enumerate() {
+        let d = end.iter().zip(&SNAP_END).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+        assert!(d <= 1e-6, "reuse {}: ends {d:.3e} away from the equilibrium without reuse", k == 0);
+    }
+}
+
+// Queries between solves (found by review: forces alone at another
+// configuration left the cached tangent's energy paired with the queried
+// gradient, which became the next predictor's residual).
+const QUERY_PTS: [(f64, f64); 9] = [(1.992142031558335, 0.13238440185461764), (3.7469749147155937, 0.4129239763107159), (4.723580356294495, 1.3094872916993874), (5.42139538926377, 2.6237599917004433), (7.211953516210437, 3.1185721730609535), (8.788735409737972, 2.466159347850935), (9.173906511934097, 2.8332080850004164), (9.938965009592405, 4.359800587204676), (10.147064354609967, 5.366602452495886)];
+
+fn run_with_query(query: bool) -> (Vec<f64>, usize) {
+    let curve = Curve::new(QUERY_PTS.iter().map(|&(x, y)| Point::new(x, y)).collect(), false).unwrap();
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let mut cons = Constraints::new();
+    cons.set(0, Dof::X, QUERY_PTS[0].0);
+    cons.set(0, Dof::Y, QUERY_PTS[0].1);
+    let mut state = State::rest(&curve);
+    state = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] }).unwrap().state;
+    cons.set(8, Dof::X, 10.268799867916961);
+    cons.set(8, Dof::Y, 4.415733496473993);
+    state = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] }).unwrap().state;
+    if query {
+        // the forces of another configuration (this one with y and theta scaled)
+        let mut x = state.as_slice().to_vec();
+        for v in 0..QUERY_PTS.len() {
+            x[3 * v + 1] *= 0.5028226036632506;
+            x[3 * v + 2] *= 0.5028226036632506;
+        }
+        let _ = solver.internal_forces(&x);
+    }
+    cons.set(8, Dof::X, 8.938361265207151);
+    cons.set(8, Dof::Y, 3.868501806908507);
+    let eq = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] }).unwrap();
+    (eq.state.as_slice().to_vec(), eq.report.iterations)
+}
+
+#[test]
+fn internal_forces_between_solves_changes_nothing() {
+    let ((a, ia), (b, ib)) = (run_with_query(false), run_with_query(true));
+    let dp = (0..a.len()).filter(|i| i % 3 != 2).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
+    let dt = (0..a.len()).filter(|i| i % 3 == 2).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
+    assert!(dp <= 1e-9 && dt <= 1e-9, "the query moved the next equilibrium: positions by {dp:.3e}, rotations by {dt:.3e} ({ia} vs {ib} iterations)");
+}
+
+#[test]
+fn internal_forces_before_a_solve_changes_nothing_corotational() {
+    const P: [(f64, f64); 12] = [(1.8134415979037057, 0.08963581688463229), (1.7285325143936516, 1.9333949864499298), (1.3471289665027344, 3.759965968160292), (1.4589501217595182, 5.281345132851595), (1.9159575449162116, 6.435260968461644), (3.297333635096454, 7.481416006083522), (4.394852405302037, 7.913330999657548), (4.905035251051565, 7.970036099438014), (6.010402412996691, 8.265678728847988), (6.540213322271247, 8.748799102597733), (7.831167991531744, 8.339964015678577), (8.532402630224937, 8.459057026287141)];
+    let run = |query: bool| -> (Vec<f64>, usize) {
+        let curve = Curve::new(P.iter().map(|&(x, y)| Point::new(x, y)).collect(), false).unwrap();
+        let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Corotational).unwrap();
+        let mut cons = Constraints::new();
+        cons.set(0, Dof::X, P[0].0);
+        cons.set(0, Dof::Y, P[0].1);
+        cons.set(0, Dof::Theta, 0.0);
+        let mut state = State::rest(&curve);
+        state = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] }).unwrap().state;
+        if query {
+            let mut x = state.as_slice().to_vec();
+            for v in 0..P.len() {
+                x[3 * v + 1] *= 0.028693334117871228;
+                x[3 * v + 2] *= 0.028693334117871228;
+            }
+            let _ = solver.internal_forces(&x);
+        }
+        cons.set(11, Dof::X, 7.321642224368416);
+        cons.set(11, Dof::Y, 8.12627028799988);
+        cons.set(11, Dof::Theta, 0.28906071508106734);
+        let eq = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] }).unwrap();
+        (eq.state.as_slice().to_vec(), eq.report.iterations)
+    };
+    let ((a, ia), (b, ib)) = (run(false), run(true));
+    let dp = (0..a.len()).filter(|i| i % 3 != 2).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
+    let dt = (0..a.len()).filter(|i| i % 3 == 2).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
+    assert!(dp <= 1e-9 && dt <= 1e-9, "the query moved the next equilibrium: positions by {dp:.3e}, rotations by {dt:.3e} ({ia} vs {ib} iterations)");
+}

@@ -65,6 +65,10 @@ pub struct SolverOptions {
     pub max_move_step: f64,
     /// Directions of negative curvature followed at most, per solve.
     pub max_escapes: usize,
+    /// Whether a sub-step's predictor reuses the factor of the Newton
+    /// iteration that led to its start (saving a factorisation per drag
+    /// step) instead of factoring the tangent there.
+    pub reuse_factor: bool,
 }
 
 impl Default for SolverOptions {
@@ -76,6 +80,7 @@ impl Default for SolverOptions {
             max_rotation_step: 0.5,
             max_move_step: 0.1,
             max_escapes: 20,
+            reuse_factor: true,
         }
     }
 }
@@ -412,10 +417,11 @@ impl Solver {
     fn assemble(&mut self, q: &[f64], hessian: bool) -> f64 {
         self.grad.iter_mut().for_each(|g| *g = 0.0);
         self.gabs.iter_mut().for_each(|g| *g = 0.0);
+        // (forces alone leave the cached tangent's configuration behind)
+        self.chain_fresh = hessian;
         if hessian {
             self.krel.fill_zero();
             self.k_fresh = false;
-            self.chain_fresh = true;
         }
         let closed = self.krel.corner.is_some();
         // Elements joining (e, e + 1); a closed curve's last one closes it.
@@ -880,11 +886,14 @@ impl Solver {
                 Ok(_) => {
                     last_error = Some(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
                     dt *= 0.5;
+                    // (its factors are of the rejected attempt, not of `q`)
+                    self.chain.forget();
                 }
                 Err(e @ (SolveError::Invalid(_) | SolveError::Cancelled)) => return Err(e),
                 Err(e) => {
                     last_error = Some(e);
                     dt *= 0.5;
+                    self.chain.forget();
                 }
             }
         }
@@ -920,7 +929,7 @@ impl Solver {
         }
         // The factor of the Newton iteration that led to `q` (one step from
         // it) serves the predictor if there is one; else a fresh one.
-        let again = self.chain.step_again(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
+        let again = self.options.reuse_factor && self.chain.step_again(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
         let chained = again || self.chain.step(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
         let factored = chained || {
             // the plain elimination: rhs = -(r_f + K_fc dq_c)
