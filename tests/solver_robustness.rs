@@ -751,3 +751,52 @@ fn internal_forces_before_a_solve_changes_nothing_corotational() {
     let dt = (0..a.len()).filter(|i| i % 3 == 2).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
     assert!(dp <= 1e-9 && dt <= 1e-9, "the query moved the next equilibrium: positions by {dp:.3e}, rotations by {dt:.3e} ({ia} vs {ib} iterations)");
 }
+
+/// Six large twisted drags of a clamped rod's end, each solved from the
+/// last: with the predictor's factor reused or not, the same equilibria
+/// (found by a random search: when a rejected sub-step left its factor
+/// behind, the fourth drag ended 2.4 away).
+#[test]
+fn factor_reuse_changes_no_equilibrium_of_a_twisted_drag_sequence() {
+    let pts = [
+        (0.0, 0.0),
+        (1.448529532529395, 0.38956667387004795),
+        (2.62993731365054, 1.3138370102470263),
+        (3.4294790269068733, 2.5829835930983247),
+        (4.8335292936776515, 3.110849909868875),
+        (6.081342555559376, 3.9432933394615954),
+        (6.9294808777067525, 5.180492347909723),
+        (7.046694940471334, 6.675905623058176),
+    ];
+    let drags = [
+        (6.52461654678989, 7.947992263018132, 0.4546710039196493),
+        (6.856840446718541, 7.805467881882034, 2.0363359289080147),
+        (7.9526097240689655, 8.838863734161524, 2.4543275867355305),
+        (8.273278161380341, 10.238150135285029, 4.271128583072878),
+        (8.272020981072194, 10.940155645354285, 4.3052458825379265),
+        (9.053419884498773, 9.851605029396335, 2.8969022229594725),
+    ];
+    let curve = Curve::new(pts.iter().map(|&(x, y)| Point::new(x, y)).collect(), false).unwrap();
+    let last = pts.len() - 1;
+    let run = |reuse: bool| -> Vec<Vec<f64>> {
+        let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+        solver.options.reuse_factor = reuse;
+        let mut cons = Constraints::new();
+        clamp(&mut cons, &curve, 0);
+        let mut st = State::rest(&curve);
+        drags
+            .iter()
+            .map(|&(x, y, th)| {
+                cons.set(last, Dof::X, x);
+                cons.set(last, Dof::Y, y);
+                cons.set(last, Dof::Theta, th);
+                st = solver.solve(step(&st, &cons)).expect("each drag converges").state;
+                st.as_slice().to_vec()
+            })
+            .collect()
+    };
+    for (k, (a, b)) in run(true).iter().zip(run(false)).enumerate() {
+        let d = a.iter().zip(&b).map(|(p, q)| (p - q).abs()).fold(0.0, f64::max);
+        assert!(d <= 1e-6, "drag {k}: the equilibria with and without reuse differ by {d:.3e}");
+    }
+}
