@@ -800,3 +800,27 @@ fn factor_reuse_changes_no_equilibrium_of_a_twisted_drag_sequence() {
         assert!(d <= 1e-6, "drag {k}: the equilibria with and without reuse differ by {d:.3e}");
     }
 }
+
+/// The inertia query with a rigid motion left free (one pin, rotation free)
+/// refuses to count: the restricted tangent is singular (before, the count
+/// of either factorisation was round-off); with the rotation held as well
+/// it counts, and a stable equilibrium has none.
+#[test]
+fn inertia_query_refuses_a_free_rigid_motion() {
+    let n = 12;
+    let curve = straight(n, 1.0);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let rest = State::rest(&curve);
+    let mut pin = Constraints::new();
+    pin.set(0, Dof::X, 0.0);
+    pin.set(0, Dof::Y, 0.0);
+    assert!(solver.negative_eigenvalues(&rest, &pin).is_err(), "a free rotation about the pin");
+    assert!(solver.negative_eigenvalues(&rest, &Constraints::new()).is_err(), "everything free");
+    let mut clamped = pin.clone();
+    clamped.set(0, Dof::Theta, 0.0);
+    assert_eq!(solver.negative_eigenvalues(&rest, &clamped), Ok(0));
+    let mut two_pins = pin.clone();
+    two_pins.set(n - 1, Dof::X, (n - 1) as f64);
+    two_pins.set(n - 1, Dof::Y, 0.0);
+    assert_eq!(solver.negative_eigenvalues(&rest, &two_pins), Ok(0));
+}

@@ -369,6 +369,16 @@ impl Solver {
     /// does not apply (too many constraint rows, a singular border).
     pub fn negative_eigenvalues(&mut self, state: &State, constraints: &Constraints) -> Result<usize, blocks::SingularBlock> {
         let fixed = constraints.fixed_mask(self.n);
+        // A rigid motion left free makes the restricted tangent singular:
+        // say so (naming the vertex a solve would hold it at) rather than
+        // count round-off.
+        let mut held = fixed.clone();
+        let zero = vec![0.0; 3 * self.n];
+        if self.hold_free_rigid_modes(state.as_slice(), constraints, &mut held, &zero).is_ok() {
+            if let Some(i) = (0..3 * self.n).find(|&i| held[i] && !fixed[i]) {
+                return Err(blocks::SingularBlock { vertex: i / 3 });
+            }
+        }
         self.assemble(&self.displacements(state.as_slice()), true);
         let zero = vec![0.0; 3 * self.n];
         let mut step = vec![0.0; 3 * self.n];
