@@ -173,9 +173,7 @@ fn mode_derivatives(model: ModelKind, rest: &ElementRest, m: &Modes) -> (f64, [f
 /// Energy, internal forces and tangent of one element.
 pub fn evaluate(model: ModelKind, rest: &ElementRest, q: &[f64; 6], q0: &[f64; 6]) -> Evaluation {
     let c = evaluate_core(model, rest, &core_of(q), &core_of(q0));
-    let grad = Vec6::from_fn(|i, _| SIGN[i] * c.grad[CORE[i]]);
-    let hess = Mat6::from_fn(|i, j| SIGN[i] * SIGN[j] * c.hess[CORE[i]][CORE[j]]);
-    Evaluation { energy: c.energy, grad, hess }
+    Evaluation { energy: c.energy, grad: Vec6::from_fn(|i, _| c.grad_at(i)), hess: c.full_hess() }
 }
 
 /// The element sees positions only through its chord `d = p2 - p1`, so its
@@ -199,6 +197,19 @@ pub struct CoreEvaluation {
     pub grad: [f64; 4],
     /// Symmetric, both halves filled.
     pub hess: [[f64; 4]; 4],
+}
+
+impl CoreEvaluation {
+    /// Entry `i` of the gradient in `(x1, y1, theta1, x2, y2, theta2)`.
+    #[inline]
+    pub fn grad_at(&self, i: usize) -> f64 {
+        SIGN[i] * self.grad[CORE[i]]
+    }
+
+    /// The Hessian in `(x1, y1, theta1, x2, y2, theta2)`.
+    pub fn full_hess(&self) -> Mat6 {
+        Mat6::from_fn(|i, j| SIGN[i] * SIGN[j] * self.hess[CORE[i]][CORE[j]])
+    }
 }
 
 /// [`evaluate`] in the core unknowns: what the assembly uses, a 4x4 Hessian

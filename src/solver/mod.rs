@@ -380,7 +380,6 @@ impl Solver {
             }
         }
         self.assemble(&self.displacements(state.as_slice()), true);
-        let zero = vec![0.0; 3 * self.n];
         let mut step = vec![0.0; 3 * self.n];
         let chained = self.chain.step(&self.krel, &zero, None, &fixed, &mut step);
         // (a factor at this state is no predictor for the next solve's start)
@@ -468,10 +467,10 @@ impl Solver {
             let (a, b) = self.pairs[open];
             let e = &self.elements[open];
             let q0 = &self.rest_local[open];
-            let ev = element::evaluate_core(self.model, e, &local_core(q0, q, a, b), &rest_core(q0));
+            let ev = evaluate_at(self.model, e, q0, q, a, b);
             energy += ev.energy;
             for k in 0..3 {
-                let (ga, gb) = (spread(&ev.grad, k), spread(&ev.grad, 3 + k));
+                let (ga, gb) = (ev.grad_at(k), ev.grad_at(3 + k));
                 self.grad[3 * a + k] += ga;
                 self.grad[3 * b + k] += gb;
                 self.gabs[3 * a + k] += ga.abs();
@@ -509,11 +508,8 @@ impl Solver {
         self.k.fill_zero();
         let u = &self.fresh_q;
         for ((e, &(a, b)), q0) in self.elements.iter().zip(&self.pairs).zip(&self.rest_local) {
-            let ev = element::evaluate_core(self.model, e, &local_core(q0, u, a, b), &rest_core(q0));
-            let h6 = nalgebra::SMatrix::<f64, 6, 6>::from_fn(|i, j| {
-                element::SIGN[i] * element::SIGN[j] * ev.hess[element::CORE[i]][element::CORE[j]]
-            });
-            self.k.add_element(a, b, &h6);
+            let ev = evaluate_at(self.model, e, q0, u, a, b);
+            self.k.add_element(a, b, &ev.full_hess());
         }
         self.k_fresh = true;
     }
@@ -603,23 +599,28 @@ impl Solver {
             if c == 2 { at(j).abs() } else { (at(j) - at(3 * v + c)).abs() + u[j].abs() }
         };
         let mut acc = [0.0; 3];
-        let ne = self.elements.len();
-        let before = if v > 0 { Some(v - 1) } else { (self.pairs[ne - 1].1 == 0 && ne == self.n).then(|| ne - 1) };
-        let after = (v < ne && self.pairs[v].0 == v).then_some(v);
-        for e in [before, after].into_iter().flatten() {
+        for e in self.elements_at(v) {
             let (a, b) = self.pairs[e];
             let q0 = &self.rest_local[e];
-            let ev = element::evaluate_core(self.model, &self.elements[e], &local_core(q0, u, a, b), &rest_core(q0));
-            let side = if a == v { 0 } else { 3 };
+            let ev = evaluate_at(self.model, &self.elements[e], q0, u, a, b);
+            let (side, h) = (if a == v { 0 } else { 3 }, ev.full_hess());
             for (k, out) in acc.iter_mut().enumerate() {
-                let ci = element::CORE[side + k];
                 for j in 0..6 {
                     let g = if j < 3 { 3 * a + j } else { 3 * b + j - 3 };
-                    *out += ev.hess[ci][element::CORE[j]].abs() * m(g);
+                    *out += h[(side + k, j)].abs() * m(g);
                 }
             }
         }
         acc.map(|x| atol + f64::EPSILON * x)
+    }
+
+    /// The elements meeting at vertex `v`: `v - 1` and `v` (element `n - 1`
+    /// closes a closed curve at vertex 0), the one before first.
+    fn elements_at(&self, v: usize) -> impl Iterator<Item = usize> + use<> {
+        let ne = self.elements.len();
+        let before = if v > 0 { Some(v - 1) } else { (ne == self.n).then(|| ne - 1) };
+        let after = (v < ne).then_some(v);
+        [before, after].into_iter().flatten()
     }
 
     /// The part of [`Solver::round_off_floor`] common to every dof.
@@ -1001,17 +1002,12 @@ impl Solver {
             let turned = (cx * ny - cy * nx).atan2(cx * nx + cy * ny);
             acc[e] = turned - (cx * dy - cy * dx) / (cx * cx + cy * cy);
         }
-        // vertex v sits between elements v - 1 and v (element n - 1 closes a
-        // closed curve at vertex 0)
-        let ne = self.pairs.len();
         for v in 0..self.n {
             let i = 3 * v + 2;
             if fixed[i] {
                 continue;
             }
-            let before = if v > 0 { Some(v - 1) } else { (ne == self.n).then(|| ne - 1) };
-            let after = (v < ne).then_some(v);
-            let (sum, count) = [before, after].into_iter().flatten().fold((0.0, 0.0), |(s, c), e| (s + acc[e], c + 1.0));
+            let (sum, count) = self.elements_at(v).fold((0.0, 0.0), |(s, c), e| (s + acc[e], c + 1.0));
             if count > 0.0 {
                 trial[i] += sum / count;
             }
@@ -1491,13 +1487,6 @@ struct RunPartial {
     gabs_last: [f64; 3],
 }
 
-/// Entry `i` of an element's gradient in `(x1, y1, theta1, x2, y2, theta2)`
-/// from its core gradient.
-#[inline]
-fn spread(g: &[f64; 4], i: usize) -> f64 {
-    element::SIGN[i] * g[element::CORE[i]]
-}
-
 /// Assembles the elements `first + e` joining vertices `(first + e, first +
 /// e + 1)` into slices (chain tangent blocks and links, gradient and its
 /// magnitudes) that start at vertex `first`; contributions to the vertex
@@ -1516,13 +1505,12 @@ fn assemble_run(
     let mut out = RunPartial { energy: 0.0, chain_last: 0.0, grad_last: [0.0; 3], gabs_last: [0.0; 3] };
     for (la, (e, q0)) in elements.iter().zip(rest_local).enumerate() {
         let (a, b) = (first + la, first + la + 1);
-        let ev = element::evaluate_core(ctx.model, e, &local_core(q0, ctx.q, a, b), &rest_core(q0));
+        let ev = evaluate_at(ctx.model, e, q0, ctx.q, a, b);
         out.energy += ev.energy;
         let lb = la + 1;
         let inside = lb < cdiag.len();
-        let g = &ev.grad;
-        // vertex a: (-g_dx, -g_dy, g_theta1); vertex b: (g_dx, g_dy, g_theta2)
-        let (ga, gb) = ([-g[1], -g[2], g[0]], [g[1], g[2], g[3]]);
+        let ga: [f64; 3] = std::array::from_fn(|k| ev.grad_at(k));
+        let gb: [f64; 3] = std::array::from_fn(|k| ev.grad_at(3 + k));
         for k in 0..3 {
             grad[3 * la + k] += ga[k];
             gabs[3 * la + k] += ga[k].abs();
@@ -1572,16 +1560,11 @@ fn local_q(q0: &[f64; 6], u: &[f64], a: usize, b: usize) -> [f64; 6] {
     ]
 }
 
-/// [`local_q`] in the element's core unknowns `(theta_a, chord, theta_b)`.
+/// Energy, gradient and core Hessian of the element joining `a` and `b` at
+/// displacements `u` (its rest unknowns `q0`, see [`local_q`]).
 #[inline]
-fn local_core(q0: &[f64; 6], u: &[f64], a: usize, b: usize) -> [f64; 4] {
-    [q0[2] + u[3 * a + 2], q0[3] + (u[3 * b] - u[3 * a]), q0[4] + (u[3 * b + 1] - u[3 * a + 1]), q0[5] + u[3 * b + 2]]
-}
-
-/// The rest core unknowns of an element from its rest `local_q`.
-#[inline]
-fn rest_core(q0: &[f64; 6]) -> [f64; 4] {
-    [q0[2], q0[3], q0[4], q0[5]]
+fn evaluate_at(model: ModelKind, e: &ElementRest, q0: &[f64; 6], u: &[f64], a: usize, b: usize) -> element::CoreEvaluation {
+    element::evaluate_core(model, e, &element::core_of(&local_q(q0, u, a, b)), &element::core_of(q0))
 }
 
 /// Whether two vectors hold the same bits (a cache test: one pass that
