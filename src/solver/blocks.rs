@@ -360,10 +360,6 @@ impl Factor {
     /// block read once for all of them, the columns' chains of dependent
     /// operations interleaved.
     pub fn solve_many(&self, xs: &mut [&mut [f64]]) {
-        self.solve_columns(xs);
-    }
-
-    fn solve_columns(&self, xs: &mut [&mut [f64]]) {
         let n = self.n();
         let m = if self.closed { n - 1 } else { n };
         let mut zb: Vec<Vector3<f64>> = if self.closed { xs.iter().map(|x| v3(x, n - 1)).collect() } else { Vec::new() };

@@ -256,20 +256,12 @@ impl ChainFactor {
         Ok(())
     }
 
-    pub fn is_positive_definite(&self) -> bool {
-        self.negative == 0
+    pub fn solve_in_place(&self, x: &mut [f64]) {
+        self.solve_many(&mut [x]);
     }
 
     /// Solves `K x = b` in place for several right-hand sides at once.
     pub fn solve_many(&self, xs: &mut [&mut [f64]]) {
-        self.solve_columns(xs);
-    }
-
-    pub fn solve_in_place(&self, x: &mut [f64]) {
-        self.solve_columns(&mut [x]);
-    }
-
-    fn solve_columns(&self, xs: &mut [&mut [f64]]) {
         let n = self.pinv.len();
         // Vertex by vertex, every column at once: each column's pass is one
         // chain of dependent operations, so interleaving them overlaps the
@@ -308,6 +300,11 @@ struct Row {
     upto: usize,
     /// Whether the base appears in it (every row but the closure's).
     base: bool,
+}
+
+/// `sum_i a_i x_i` over the indices `nz` where `a` is nonzero.
+fn sparse_dot(a: &[f64], nz: &[usize], x: &[f64]) -> f64 {
+    nz.iter().map(|&i| a[i] * x[i]).sum()
 }
 
 /// Each row's product `C x` with a vector (the sum of its component over
@@ -495,7 +492,6 @@ impl ChainSolve {
             }
         }
         let knz: Vec<usize> = (0..n3).filter(|&i| released.is_some() && kcol[i] != 0.0).collect();
-        let kdot = |x: &[f64]| -> f64 { knz.iter().map(|&i| kcol[i] * x[i]).sum() };
 
         // Factor K_NN.
         let scale = krel.max_diag().max(f64::MIN_POSITIVE);
@@ -542,7 +538,7 @@ impl ChainSolve {
         let size = nr + nc;
         let mut t = DMatrix::<f64>::zeros(size, size);
         if let Some(y) = &ycol {
-            t[(2, 2)] = k_released - kdot(y);
+            t[(2, 2)] = k_released - sparse_dot(&kcol, &knz, y);
         }
         let ydots = ycol.as_ref().map(|y| row_dots(&rows, n, y));
         let zdots: Vec<Option<Vec<f64>>> = zcols.iter().map(|z| z.as_ref().map(|z| row_dots(&rows, n, z))).collect();
@@ -630,7 +626,6 @@ impl ChainSolve {
         let nc = rows.len();
         let factor = &self.factor;
         let g_at = |i: usize| g.map_or(0.0, |g| if fixed[i] { g[i] } else { 0.0 });
-        let kdot = |x: &[f64]| -> f64 { knz.iter().map(|&i| kcol[i] * x[i]).sum() };
         let clear_fixed = |x: &mut [f64]| {
             for i in 0..n3 {
                 if zfixed[i] {
@@ -679,7 +674,7 @@ impl ChainSolve {
             rhs[0] = bb[0];
             rhs[1] = bb[1];
             if released.is_some() {
-                rhs[2] = b_z - kdot(&y0);
+                rhs[2] = b_z - sparse_dot(kcol, knz, &y0);
             }
             for (c, dot) in row_dots(rows, n, &y0).into_iter().enumerate() {
                 rhs[nr + c] = -gr[c] + dot;
@@ -689,8 +684,7 @@ impl ChainSolve {
             let w = DVector::from_fn(size, |i, _| w[i] / eig.eigenvalues[i]);
             let u = &eig.eigenvectors * w;
             let u: Vec<f64> = (0..size).map(|i| d[i] * u[i]).collect();
-            // dz_N = y0 - Y dz_R + Z l, in one pass over the columns, which
-            // also measures y0 and dz.
+            // dz_N = y0 - Y dz_R + Z l; how much of y0 cancelled in it.
             let mut terms: Vec<(&[f64], f64)> = Vec::new();
             if let Some(y) = ycol {
                 terms.push((y, -u[2]));
