@@ -686,70 +686,56 @@ fn a_rejected_substep_leaves_no_factor_behind() {
 // gradient, which became the next predictor's residual).
 const QUERY_PTS: [(f64, f64); 9] = [(1.992142031558335, 0.13238440185461764), (3.7469749147155937, 0.4129239763107159), (4.723580356294495, 1.3094872916993874), (5.42139538926377, 2.6237599917004433), (7.211953516210437, 3.1185721730609535), (8.788735409737972, 2.466159347850935), (9.173906511934097, 2.8332080850004164), (9.938965009592405, 4.359800587204676), (10.147064354609967, 5.366602452495886)];
 
-fn run_with_query(query: bool) -> (Vec<f64>, usize) {
-    let curve = Curve::new(QUERY_PTS.iter().map(|&(x, y)| Point::new(x, y)).collect(), false).unwrap();
-    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
-    let mut cons = Constraints::new();
-    cons.set(0, Dof::X, QUERY_PTS[0].0);
-    cons.set(0, Dof::Y, QUERY_PTS[0].1);
-    let mut state = State::rest(&curve);
-    state = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] }).unwrap().state;
-    cons.set(8, Dof::X, 10.268799867916961);
-    cons.set(8, Dof::Y, 4.415733496473993);
-    state = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] }).unwrap().state;
-    if query {
-        // the forces of another configuration (this one with y and theta scaled)
-        let mut x = state.as_slice().to_vec();
-        for v in 0..QUERY_PTS.len() {
-            x[3 * v + 1] *= 0.5028226036632506;
-            x[3 * v + 2] *= 0.5028226036632506;
-        }
-        let _ = solver.internal_forces(&x);
-    }
-    cons.set(8, Dof::X, 8.938361265207151);
-    cons.set(8, Dof::Y, 3.868501806908507);
-    let eq = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] }).unwrap();
-    (eq.state.as_slice().to_vec(), eq.report.iterations)
-}
-
-#[test]
-fn internal_forces_between_solves_changes_nothing() {
-    let ((a, ia), (b, ib)) = (run_with_query(false), run_with_query(true));
-    let dp = (0..a.len()).filter(|i| i % 3 != 2).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
-    let dt = (0..a.len()).filter(|i| i % 3 == 2).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
-    assert!(dp <= 1e-9 && dt <= 1e-9, "the query moved the next equilibrium: positions by {dp:.3e}, rotations by {dt:.3e} ({ia} vs {ib} iterations)");
-}
-
-#[test]
-fn internal_forces_before_a_solve_changes_nothing_corotational() {
-    const P: [(f64, f64); 12] = [(1.8134415979037057, 0.08963581688463229), (1.7285325143936516, 1.9333949864499298), (1.3471289665027344, 3.759965968160292), (1.4589501217595182, 5.281345132851595), (1.9159575449162116, 6.435260968461644), (3.297333635096454, 7.481416006083522), (4.394852405302037, 7.913330999657548), (4.905035251051565, 7.970036099438014), (6.010402412996691, 8.265678728847988), (6.540213322271247, 8.748799102597733), (7.831167991531744, 8.339964015678577), (8.532402630224937, 8.459057026287141)];
+/// Solves `stages` in turn (each sets constraints, then solves from the
+/// last equilibrium), with or without forces queried at another
+/// configuration (this one with y and theta scaled by `scale`) before the
+/// last stage: the last equilibria must be the same.
+fn assert_query_moves_no_equilibrium(pts: &[(f64, f64)], model: ModelKind, stages: &[&[(usize, Dof, f64)]], scale: f64) {
     let run = |query: bool| -> (Vec<f64>, usize) {
-        let curve = Curve::new(P.iter().map(|&(x, y)| Point::new(x, y)).collect(), false).unwrap();
-        let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Corotational).unwrap();
+        let curve = Curve::new(pts.iter().map(|&(x, y)| Point::new(x, y)).collect(), false).unwrap();
+        let mut solver = Solver::new(&curve, &Material::default(), model).unwrap();
         let mut cons = Constraints::new();
-        cons.set(0, Dof::X, P[0].0);
-        cons.set(0, Dof::Y, P[0].1);
-        cons.set(0, Dof::Theta, 0.0);
         let mut state = State::rest(&curve);
-        state = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] }).unwrap().state;
-        if query {
-            let mut x = state.as_slice().to_vec();
-            for v in 0..P.len() {
-                x[3 * v + 1] *= 0.028693334117871228;
-                x[3 * v + 2] *= 0.028693334117871228;
+        let mut iterations = 0;
+        for (k, stage) in stages.iter().enumerate() {
+            if query && k + 1 == stages.len() {
+                let mut x = state.as_slice().to_vec();
+                for v in 0..pts.len() {
+                    x[3 * v + 1] *= scale;
+                    x[3 * v + 2] *= scale;
+                }
+                let _ = solver.internal_forces(&x);
             }
-            let _ = solver.internal_forces(&x);
+            for &(v, dof, value) in stage.iter() {
+                cons.set(v, dof, value);
+            }
+            let eq = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] }).unwrap();
+            (state, iterations) = (eq.state, eq.report.iterations);
         }
-        cons.set(11, Dof::X, 7.321642224368416);
-        cons.set(11, Dof::Y, 8.12627028799988);
-        cons.set(11, Dof::Theta, 0.28906071508106734);
-        let eq = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] }).unwrap();
-        (eq.state.as_slice().to_vec(), eq.report.iterations)
+        (state.as_slice().to_vec(), iterations)
     };
     let ((a, ia), (b, ib)) = (run(false), run(true));
     let dp = (0..a.len()).filter(|i| i % 3 != 2).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
     let dt = (0..a.len()).filter(|i| i % 3 == 2).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max);
     assert!(dp <= 1e-9 && dt <= 1e-9, "the query moved the next equilibrium: positions by {dp:.3e}, rotations by {dt:.3e} ({ia} vs {ib} iterations)");
+}
+
+#[test]
+fn internal_forces_between_solves_changes_nothing() {
+    let pin: &[(usize, Dof, f64)] = &[(0, Dof::X, QUERY_PTS[0].0), (0, Dof::Y, QUERY_PTS[0].1)];
+    let first: &[(usize, Dof, f64)] = &[(8, Dof::X, 10.268799867916961), (8, Dof::Y, 4.415733496473993)];
+    let second: &[(usize, Dof, f64)] = &[(8, Dof::X, 8.938361265207151), (8, Dof::Y, 3.868501806908507)];
+    assert_query_moves_no_equilibrium(&QUERY_PTS, ModelKind::Nonlinear, &[pin, first, second], 0.5028226036632506);
+}
+
+const QUERY_PTS_CLAMPED: [(f64, f64); 12] = [(1.8134415979037057, 0.08963581688463229), (1.7285325143936516, 1.9333949864499298), (1.3471289665027344, 3.759965968160292), (1.4589501217595182, 5.281345132851595), (1.9159575449162116, 6.435260968461644), (3.297333635096454, 7.481416006083522), (4.394852405302037, 7.913330999657548), (4.905035251051565, 7.970036099438014), (6.010402412996691, 8.265678728847988), (6.540213322271247, 8.748799102597733), (7.831167991531744, 8.339964015678577), (8.532402630224937, 8.459057026287141)];
+
+#[test]
+fn internal_forces_before_a_solve_changes_nothing_corotational() {
+    let p = &QUERY_PTS_CLAMPED;
+    let clamp: &[(usize, Dof, f64)] = &[(0, Dof::X, p[0].0), (0, Dof::Y, p[0].1), (0, Dof::Theta, 0.0)];
+    let drag: &[(usize, Dof, f64)] = &[(11, Dof::X, 7.321642224368416), (11, Dof::Y, 8.12627028799988), (11, Dof::Theta, 0.28906071508106734)];
+    assert_query_moves_no_equilibrium(p, ModelKind::Corotational, &[clamp, drag], 0.028693334117871228);
 }
 
 /// Six large twisted drags of a clamped rod's end, each solved from the
