@@ -121,17 +121,9 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
         std::hint::black_box(&x);
     }
     let faer_fs = faer_factor_solve(&k, &rhs, steps.max(3));
-    // The same for the chain tangent, masked as a Newton iteration masks it:
-    // held rotations, an open curve's missing last chord, a closed curve's
-    // released theta_0.
+    // The same for the chain tangent, masked as a Newton iteration masks it.
     let kc = solver.chain_tangent(state.as_slice());
-    let mut zfixed: Vec<bool> = (0..3 * n).map(|i| i % 3 == 0 && fixed[i + 2]).collect();
-    if closed {
-        zfixed[0] = true;
-    } else {
-        zfixed[3 * n - 2] = true;
-        zfixed[3 * n - 1] = true;
-    }
+    let (zfixed, _) = crate::solver::chain::chain_mask(&fixed, closed);
     let zrhs: Vec<f64> = (0..3 * n).map(|i| if zfixed[i] { 0.0 } else { 1e-3 * ((i % 7) as f64 - 3.0) }).collect();
     let scale = kc.max_diag();
     let mut chain = ChainFactor::default();

@@ -302,6 +302,22 @@ struct Row {
     base: bool,
 }
 
+/// The chain dofs held in the factor for the absolute mask `fixed`:
+/// prescribed rotations, the missing chord of an open curve's last vertex,
+/// and the released rotation (`theta_0`, freed again through the dense
+/// system; returned apart) where no rotation is held or the curve is closed.
+pub fn chain_mask(fixed: &[bool], closed: bool) -> (Vec<bool>, Option<usize>) {
+    let n = fixed.len() / 3;
+    let any_rotation_held = (0..n).any(|v| fixed[3 * v + 2]);
+    let released = (!fixed[2] && (closed || !any_rotation_held)).then_some(0usize);
+    let mut zfixed = Vec::with_capacity(3 * n);
+    for v in 0..n {
+        let no_chord = !closed && v == n - 1;
+        zfixed.extend([fixed[3 * v + 2] || released == Some(3 * v), no_chord, no_chord]);
+    }
+    (zfixed, released)
+}
+
 /// `sum_i a_i x_i` over the indices `nz` where `a` is nonzero.
 fn sparse_dot(a: &[f64], nz: &[usize], x: &[f64]) -> f64 {
     nz.iter().map(|&i| a[i] * x[i]).sum()
@@ -469,15 +485,7 @@ impl ChainSolve {
             return None;
         }
 
-        // Fixed chain dofs: prescribed rotations, the missing chord of an
-        // open curve's last vertex, and the released rotation.
-        let any_rotation_held = (0..n).any(|v| fixed[3 * v + 2]);
-        let released = (!fixed[2] && (closed || !any_rotation_held)).then_some(0usize);
-        let mut zfixed = Vec::with_capacity(n3);
-        for v in 0..n {
-            let no_chord = !closed && v == n - 1;
-            zfixed.extend([fixed[3 * v + 2] || released == Some(3 * v), no_chord, no_chord]);
-        }
+        let (zfixed, released) = chain_mask(fixed, closed);
         // The released rotation's column of the tangent (off its own row).
         let mut kcol = Vec::new();
         let mut k_released = 0.0;
