@@ -98,18 +98,16 @@ fn corotational_modes(rest: &ElementRest, c: &[f64; 4]) -> (Modes, f64, f64) {
     (Modes { r1: l - rest.l0, r2: tb2 - tb1, r3: tb1 + tb2 }, l, l2)
 }
 
-/// Modes of the linear model, and its constant mode matrix `B` (`r = B u`).
+/// Modes of the linear model, and its constant mode matrix `B` in the core
+/// unknowns (`r = B (c - c0)`: the modes linearised about the rest chord).
 #[inline]
-fn linear_modes(rest: &ElementRest, u: &[f64; 6]) -> (Modes, [[f64; 6]; 3]) {
-    let (s, c) = rest.phi0.sin_cos();
-    let (n0x, n0y) = (-s, c);
+fn linear_modes(rest: &ElementRest, c: &[f64; 4], c0: &[f64; 4]) -> (Modes, [[f64; 4]; 3]) {
+    let u: [f64; 4] = std::array::from_fn(|k| c[k] - c0[k]);
+    let (s, co) = rest.phi0.sin_cos();
+    let (n0x, n0y) = (-s, co);
     let k = 2.0 / rest.l0;
-    let b = [
-        [-c, -s, 0.0, c, s, 0.0],
-        [0.0, 0.0, -1.0, 0.0, 0.0, 1.0],
-        [k * n0x, k * n0y, 1.0, -k * n0x, -k * n0y, 1.0],
-    ];
-    let r = |row: &[f64; 6]| row.iter().zip(u).map(|(a, b)| a * b).sum::<f64>();
+    let b = [[0.0, co, s, 0.0], [-1.0, 0.0, 0.0, 1.0], [1.0, -k * n0x, -k * n0y, 1.0]];
+    let r = |row: &[f64; 4]| row.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>();
     (Modes { r1: r(&b[0]), r2: r(&b[1]), r3: r(&b[2]) }, b)
 }
 
@@ -117,10 +115,7 @@ fn linear_modes(rest: &ElementRest, u: &[f64; 6]) -> (Modes, [[f64; 6]; 3]) {
 /// unknowns and `q0` the rest ones (only the linear model uses them).
 pub fn modes(model: ModelKind, rest: &ElementRest, q: &[f64; 6], q0: &[f64; 6]) -> Modes {
     match model {
-        ModelKind::Linear => {
-            let u: [f64; 6] = std::array::from_fn(|k| q[k] - q0[k]);
-            linear_modes(rest, &u).0
-        }
+        ModelKind::Linear => linear_modes(rest, &core_of(q), &core_of(q0)).0,
         _ => corotational_modes(rest, &core_of(q)).0,
     }
 }
@@ -217,14 +212,7 @@ impl CoreEvaluation {
 #[inline]
 pub fn evaluate_core(model: ModelKind, rest: &ElementRest, c: &[f64; 4], c0: &[f64; 4]) -> CoreEvaluation {
     if model == ModelKind::Linear {
-        // r = B (c - c0), B constant (the modes linearised about the rest chord).
-        let u: [f64; 4] = std::array::from_fn(|k| c[k] - c0[k]);
-        let (s, co) = rest.phi0.sin_cos();
-        let (n0x, n0y) = (-s, co);
-        let k = 2.0 / rest.l0;
-        let b = [[0.0, co, s, 0.0], [-1.0, 0.0, 0.0, 1.0], [1.0, -k * n0x, -k * n0y, 1.0]];
-        let r = |row: &[f64; 4]| row.iter().zip(&u).map(|(a, b)| a * b).sum::<f64>();
-        let m = Modes { r1: r(&b[0]), r2: r(&b[1]), r3: r(&b[2]) };
+        let (m, b) = linear_modes(rest, c, c0);
         let (energy, ur, urr) = mode_derivatives(model, rest, &m);
         let grad = std::array::from_fn(|i| (0..3).map(|a| b[a][i] * ur[a]).sum());
         let mut hess = [[0.0; 4]; 4];
