@@ -217,3 +217,21 @@ fn flexcurve_import_writes_a_scene_that_solves() {
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("at least 2 vertices"));
 }
+
+/// An arc whose endpoints differ by a subnormal amount (found by the path
+/// fuzz test: kurbo squares that difference to zero and its debug assertion
+/// panicked) imports as a point-like arc, not a panic; an arc at ordinary
+/// size is untouched by the flush of tiny numbers.
+#[test]
+fn an_arc_between_subnormally_close_points_does_not_panic() {
+    for d in ["M0 0 A 1 1 0 1 0 0 1e-320", "M0 0 a 1 1 0 1 0 0 1e-320 L 5 5", "M0 0 L3-1e-200 4 .5e-300.5"] {
+        let doc = svg(&format!("<path d=\"{d}\"/>"));
+        match import(&doc, &opts(5)) {
+            Ok(c) => assert!(c.points.iter().all(|p| p.x.is_finite() && p.y.is_finite()), "{d}"),
+            Err(e) => assert!(!e.to_string().is_empty()),
+        }
+    }
+    let ring = import(&svg("<path d=\"M0 0 A 1 1 0 1 0 0 2 A 1 1 0 1 0 0 0 Z\"/>"), &opts(8)).unwrap();
+    let r = ring.points.iter().map(|p| (p.x - ring.points[0].x).hypot(p.y - ring.points[0].y)).fold(0.0, f64::max);
+    assert!(r > 0.5, "the ring must keep its size: {r}");
+}

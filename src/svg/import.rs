@@ -97,7 +97,7 @@ pub fn import(svg: &str, options: &ImportOptions) -> Result<Imported, SvgError> 
     let d = node
         .attribute("d")
         .ok_or_else(|| at("the <path> has no `d` attribute".into()))?;
-    let path = BezPath::from_svg(d).map_err(|e| at(format!("bad path data: {e}")))?;
+    let path = BezPath::from_svg(&flush_tiny_numbers(d)).map_err(|e| at(format!("bad path data: {e}")))?;
 
     // Transforms from the path up to the root: SVG applies the innermost
     // first, so the total is outer * ... * inner.
@@ -168,6 +168,56 @@ pub fn import(svg: &str, options: &ImportOptions) -> Result<Imported, SvgError> 
 
 /// The segments of the first subpath and whether it is closed (its closing
 /// line included when the subpath ends with `Z`).
+/// Path data with every number of magnitude below `1e-100` written as 0.
+/// kurbo turns an arc into curves through the squares of its endpoints'
+/// difference, which underflow to zero for endpoints that close (a debug
+/// assertion there panics, and a release build divides by zero); no
+/// geometry is that small.
+fn flush_tiny_numbers(d: &str) -> std::borrow::Cow<'_, str> {
+    let b = d.as_bytes();
+    let digits = |mut i: usize| {
+        while i < b.len() && b[i].is_ascii_digit() {
+            i += 1;
+        }
+        i
+    };
+    let mut out = String::new();
+    let (mut copied, mut i) = (0, 0);
+    while i < b.len() {
+        let start = i;
+        let mut j = if b[i] == b'+' || b[i] == b'-' { i + 1 } else { i };
+        let int_end = digits(j);
+        let mut end = int_end;
+        if end < b.len() && b[end] == b'.' {
+            end = digits(end + 1);
+        }
+        // a mantissa needs a digit
+        if end == j || (end == j + 1 && b[j] == b'.') {
+            i += 1;
+            continue;
+        }
+        j = end;
+        if j < b.len() && (b[j] == b'e' || b[j] == b'E') {
+            let k = if j + 1 < b.len() && (b[j + 1] == b'+' || b[j + 1] == b'-') { j + 2 } else { j + 1 };
+            if digits(k) > k {
+                end = digits(k);
+            }
+        }
+        let tiny = d[start..end].parse::<f64>().is_ok_and(|v| v != 0.0 && v.abs() < 1e-100);
+        if tiny {
+            out.push_str(&d[copied..start]);
+            out.push_str(" 0 ");
+            copied = end;
+        }
+        i = end;
+    }
+    if copied == 0 {
+        return std::borrow::Cow::Borrowed(d);
+    }
+    out.push_str(&d[copied..]);
+    std::borrow::Cow::Owned(out)
+}
+
 fn first_subpath(path: &BezPath) -> (Vec<PathSeg>, bool) {
     let mut start = None;
     let mut last = KPoint::ORIGIN;
