@@ -356,7 +356,15 @@ impl Problem {
 /// The global load vector of `count` vertices, three entries per vertex;
 /// refuses loads on missing vertices and non-finite loads.
 pub fn load_vector(count: usize, loads: &[Load]) -> Result<Vec<f64>, ModelError> {
-    let mut f = vec![0.0; 3 * count];
+    let mut f = Vec::new();
+    load_vector_into(count, loads, &mut f)?;
+    Ok(f)
+}
+
+/// [`load_vector`] into `f` (resized and overwritten), reusing its storage.
+pub fn load_vector_into(count: usize, loads: &[Load], f: &mut Vec<f64>) -> Result<(), ModelError> {
+    f.clear();
+    f.resize(3 * count, 0.0);
     for l in loads {
         if l.vertex >= count {
             return Err(ModelError::VertexOutOfRange { vertex: l.vertex, count, what: "load" });
@@ -368,7 +376,7 @@ pub fn load_vector(count: usize, loads: &[Load]) -> Result<Vec<f64>, ModelError>
         f[3 * l.vertex + 1] += l.force.y;
         f[3 * l.vertex + 2] += l.moment;
     }
-    Ok(f)
+    Ok(())
 }
 
 /// Values of all unknowns: `q[3 i .. 3 i + 3] = (x_i, y_i, theta_i)`.

@@ -44,7 +44,7 @@ pub mod element;
 
 use std::fmt;
 
-use crate::model::{Constraints, Curve, Load, Material, ModelError, ModelKind, Problem, State, load_vector};
+use crate::model::{Constraints, Curve, Load, Material, ModelError, ModelKind, Problem, State, load_vector_into};
 use blocks::{BlockTridiag, Factor};
 use element::ElementRest;
 
@@ -209,6 +209,9 @@ pub struct Solver {
     last: Option<(Vec<f64>, Vec<f64>)>,
     /// Vectors of the Newton iteration and the predictor, reused.
     buffers: Buffers,
+    /// Vectors of `3 n` entries a solve used, for the next one (a fresh
+    /// vector of a long curve's size costs the allocator fresh pages).
+    pool: Vec<Vec<f64>>,
 }
 
 /// Working vectors of [`Solver::newton_within`] and [`Solver::substep`]
@@ -283,6 +286,7 @@ impl Solver {
             fresh_energy: 0.0,
             last: None,
             buffers: Buffers::default(),
+            pool: Vec::new(),
         })
     }
 
@@ -641,7 +645,9 @@ impl Solver {
     /// sub-steps, then loads, with arc-length continuation past limit points.
     /// On failure nothing is changed and the error says why.
     pub fn solve(&mut self, step: Step<'_>) -> Result<Equilibrium, SolveError> {
-        let result = self.solve_from(step);
+        let (mut f0, mut f1) = (self.pooled(), self.pooled());
+        let result = self.solve_from(step, &mut f0, &mut f1);
+        self.pool.extend([f0, f1]);
         if result.is_err() {
             // the factors of a failed search are of states far from any kept one
             self.chain.forget();
@@ -649,32 +655,62 @@ impl Solver {
         result
     }
 
-    fn solve_from(&mut self, step: Step<'_>) -> Result<Equilibrium, SolveError> {
+    /// A vector from the pool (any length, any content).
+    fn pooled(&mut self) -> Vec<f64> {
+        self.pool.pop().unwrap_or_default()
+    }
+
+    /// A pooled copy of `v`.
+    fn pooled_copy(&mut self, v: &[f64]) -> Vec<f64> {
+        let mut c = self.pooled();
+        c.clear();
+        c.extend_from_slice(v);
+        c
+    }
+
+    /// [`Solver::solve`] with the load vectors' storage.
+    fn solve_from(&mut self, step: Step<'_>, f0: &mut Vec<f64>, f1: &mut Vec<f64>) -> Result<Equilibrium, SolveError> {
         let n = self.n;
         step.from.check_fits_count(n)?;
         step.constraints.validate(n)?;
-        let f0 = load_vector(n, step.from_loads)?;
-        let f1 = load_vector(n, step.loads)?;
+        load_vector_into(n, step.from_loads, f0)?;
+        load_vector_into(n, step.loads, f1)?;
+        let (f0, f1) = (f0.as_slice(), f1.as_slice());
 
         // The solver's unknowns are displacements from the rest state.
         let from = step.from.as_slice();
-        let mut q = match &self.last {
-            Some((state, u)) if same_bits(state, from) => u.clone(),
+        let mut q = self.pooled();
+        match &self.last {
+            Some((state, u)) if same_bits(state, from) => {
+                q.clear();
+                q.extend_from_slice(u);
+            }
             _ => {
                 // (nor is the factor the latest solve ended with near)
                 self.chain.forget();
-                self.displacements(from)
+                q.clear();
+                q.extend(from.iter().zip(&self.rest_q).map(|(a, b)| a - b));
             }
-        };
+        }
+        let result = self.solve_displacements(step, &mut q, f0, f1);
+        self.pool.push(q);
+        result
+    }
+
+    /// [`Solver::solve`] from the displacements `q` of `step.from`, with the
+    /// load vectors `f0` and `f1`.
+    fn solve_displacements(&mut self, step: Step<'_>, q: &mut Vec<f64>, f0: &[f64], f1: &[f64]) -> Result<Equilibrium, SolveError> {
+        let n = self.n;
+        let from = step.from.as_slice();
         let mut fixed = vec![false; 3 * n];
-        let mut target = q.clone();
+        let mut target = self.pooled_copy(q);
         for c in step.constraints.iter() {
             let i = c.index();
             fixed[i] = true;
             target[i] = c.value - self.rest_q[i];
         }
         let user_fixed = fixed.clone();
-        self.hold_free_rigid_modes(from, step.constraints, &mut fixed, &f1)?;
+        self.hold_free_rigid_modes(from, step.constraints, &mut fixed, f1)?;
         let mut report = Report {
             converged: false,
             iterations: 0,
@@ -686,22 +722,26 @@ impl Solver {
         };
 
         // Stage 1: prescribed motion under the starting loads.
-        self.displacement_stage(&mut q, &target, &fixed, &f0, &mut report)?;
+        let moved = self.displacement_stage(q, &target, &fixed, f0, &mut report);
+        self.pool.push(target);
+        moved?;
         // Stage 2: the loads.
         if f0 != f1 {
-            self.load_stage(&mut q, &fixed, &f0, &f1, &mut report)?;
+            self.load_stage(q, &fixed, f0, f1, &mut report)?;
         } else if report.substeps == 0 {
             // Nothing moved: still make sure the start is an equilibrium. It
             // may be far from one (the equilibrium of another model, after a
             // switch) and there is no path to split into sub-steps, so
             // Newton gets a larger budget.
-            self.newton_within(&mut q, &fixed, &f1, &mut report, 4 * self.options.max_iterations)?;
+            self.newton_within(q, &fixed, f1, &mut report, 4 * self.options.max_iterations)?;
         }
 
         // Final residual over every dof the user left free.
-        let energy = self.assemble_cached(&q);
-        let mut r = vec![0.0; 3 * n];
-        let res = self.residual(energy, &q, &f1, &user_fixed, &mut r);
+        let energy = self.assemble_cached(q);
+        let mut r = self.pooled();
+        r.resize(3 * n, 0.0);
+        let res = self.residual(energy, q, f1, &user_fixed, &mut r);
+        self.pool.push(r);
         report.residual = res.max_abs;
         report.energy = res.potential - f1.iter().zip(&self.rest_q).map(|(a, b)| a * b).sum::<f64>();
         report.converged = true;
@@ -719,7 +759,13 @@ impl Solver {
             iterations: report.iterations,
             residual: f64::NAN,
         })?;
-        self.last = Some((state.as_slice().to_vec(), q));
+        // (the displacements change places with the kept ones, whose
+        // storage goes back to the pool with `q`)
+        let (mut kept_state, mut kept_u) = self.last.take().unwrap_or_default();
+        kept_state.clear();
+        kept_state.extend_from_slice(state.as_slice());
+        std::mem::swap(q, &mut kept_u);
+        self.last = Some((kept_state, kept_u));
         Ok(Equilibrium { state, report })
     }
 
@@ -833,7 +879,26 @@ impl Solver {
         f: &[f64],
         report: &mut Report,
     ) -> Result<(), SolveError> {
-        let start = q.clone();
+        let start = self.pooled_copy(q);
+        let mut trial = self.pooled();
+        let result = self.displacement_path(q, &start, &mut trial, target, fixed, f, report);
+        self.pool.extend([start, trial]);
+        result
+    }
+
+    /// [`Solver::displacement_stage`] from `start` (a copy of `q`), with
+    /// storage for the sub-steps' trial states.
+    #[allow(clippy::too_many_arguments)]
+    fn displacement_path(
+        &mut self,
+        q: &mut Vec<f64>,
+        start: &[f64],
+        trial: &mut Vec<f64>,
+        target: &[f64],
+        fixed: &[bool],
+        f: &[f64],
+        report: &mut Report,
+    ) -> Result<(), SolveError> {
         let (mut max_rot, mut max_move): (f64, f64) = (0.0, 0.0);
         for v in 0..self.n {
             let (i, j, k) = (3 * v, 3 * v + 1, 3 * v + 2);
@@ -871,7 +936,8 @@ impl Solver {
                 });
             }
             let t_next = if t + dt >= 1.0 - 1e-12 { 1.0 } else { t + dt };
-            let mut trial = q.clone();
+            trial.clear();
+            trial.extend_from_slice(q);
             for i in 0..trial.len() {
                 if fixed[i] {
                     trial[i] = if t_next == 1.0 { target[i] } else { start[i] + t_next * (target[i] - start[i]) };
@@ -884,13 +950,13 @@ impl Solver {
             // at all should fail in about the time it did).
             let snap = dt <= dt_cap / 64.0 && dt > dt_cap / 1024.0;
             let budget = if snap { 10 * self.options.max_iterations } else { self.options.max_iterations };
-            match self.substep(q, &mut trial, fixed, f, report, budget) {
+            match self.substep(q, trial, fixed, f, report, budget) {
                 // A jump that persists on a tiny sub-step is a snap (a limit
                 // point of the prescribed path, as when a twisted rod throws a
                 // loop): a real rod snaps too, so the stable equilibrium on
                 // the far side is taken.
                 Ok(continuous) if continuous || dt <= dt_cap / 64.0 => {
-                    *q = trial;
+                    std::mem::swap(q, trial);
                     t = t_next;
                     dt = (2.0 * dt).min(dt_cap);
                 }
