@@ -1044,7 +1044,7 @@ impl Solver {
             return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
         }
         self.newton_within(trial, fixed, f, report, budget)?;
-        Ok(self.model == ModelKind::Linear || self.max_relative_rotation_change(q, trial) <= 1.5)
+        Ok(self.model == ModelKind::Linear || self.follows_continuously(q, trial))
     }
 
     /// Corrects the free rotations of a linear prediction `trial` from `q`
@@ -1080,31 +1080,33 @@ impl Solver {
         }
     }
 
-    /// Largest change of an element's relative rotation between two states:
-    /// a sub-step must follow the curve continuously, never jump a turn.
-    fn max_relative_rotation_change(&self, a: &[f64], b: &[f64]) -> f64 {
+    /// Whether no element's relative rotation changes by more than 1.5
+    /// between two states (displacements): a sub-step must follow the curve
+    /// continuously, never jump a turn.
+    fn follows_continuously(&self, a: &[f64], b: &[f64]) -> bool {
         // Per element, a cheap bound first: a relative rotation changes by at
         // most its vertex's rotation plus its chord's, and two chords u, v
         // at an angle phi <= pi satisfy |u - v| >= 2 min(|u|, |v|) phi / pi.
-        // Only where the bound is not small is the change computed exactly.
-        let mut worst: f64 = 0.0;
+        // Only where the bound is not below 0.5 is the change computed
+        // exactly. (Squared, the bound's chord part needs no square root:
+        // 2 chord_turn < m is pi^2 |u - v|^2 < m^2 min(|u|^2, |v|^2).)
+        let pi2 = std::f64::consts::PI * std::f64::consts::PI;
         for ((e, &(i, j)), q0) in self.elements.iter().zip(&self.pairs).zip(&self.rest_local) {
-            let (qa, qb) = (local_q(q0, a, i, j), local_q(q0, b, i, j));
-            // (chords are of the curve's scale: no need for hypot's care)
-            let norm2 = |x: f64, y: f64| x * x + y * y;
-            let (la2, lb2) = (norm2(qa[3], qa[4]), norm2(qb[3], qb[4]));
-            let dd2 = norm2(qb[3] - qa[3], qb[4] - qa[4]);
-            let chord_turn = std::f64::consts::FRAC_PI_2 * (dd2 / la2.min(lb2)).sqrt();
-            let bound = (qb[2] - qa[2]).abs().max((qb[5] - qa[5]).abs()) * 2.0 + 2.0 * chord_turn;
-            if bound < 0.5 {
-                worst = worst.max(bound);
+            let turn = (b[3 * i + 2] - a[3 * i + 2]).abs().max((b[3 * j + 2] - a[3 * j + 2]).abs());
+            let (ux, uy) = (q0[3] + (a[3 * j] - a[3 * i]), q0[4] + (a[3 * j + 1] - a[3 * i + 1]));
+            let (vx, vy) = (q0[3] + (b[3 * j] - b[3 * i]), q0[4] + (b[3 * j + 1] - b[3 * i + 1]));
+            let (dx, dy) = (vx - ux, vy - uy);
+            let m = 0.5 - 2.0 * turn;
+            if m > 0.0 && pi2 * (dx * dx + dy * dy) < m * m * (ux * ux + uy * uy).min(vx * vx + vy * vy) {
                 continue;
             }
-            let ma = element::modes(self.model, e, &qa, q0);
-            let mb = element::modes(self.model, e, &qb, q0);
-            worst = worst.max((ma.r2 - mb.r2).abs()).max((ma.r3 - mb.r3).abs());
+            let ma = element::modes(self.model, e, &local_q(q0, a, i, j), q0);
+            let mb = element::modes(self.model, e, &local_q(q0, b, i, j), q0);
+            if (ma.r2 - mb.r2).abs().max((ma.r3 - mb.r3).abs()) > 1.5 {
+                return false;
+            }
         }
-        worst
+        true
     }
 
     /// Newton-Raphson on the free dofs of `q`, with line search on the total
@@ -1402,7 +1404,7 @@ impl Solver {
                 return Err(SolveError::Cancelled);
             }
             match outcome {
-                Ok(()) if self.model == ModelKind::Linear || self.max_relative_rotation_change(q, &trial) <= 1.5 => {
+                Ok(()) if self.model == ModelKind::Linear || self.follows_continuously(q, &trial) => {
                     *q = trial;
                     lambda = next;
                     dl *= 2.0;
@@ -1637,4 +1639,92 @@ fn evaluate_at(model: ModelKind, e: &ElementRest, q0: &[f64; 6], u: &[f64], a: u
 /// vectorises, unlike `==` on floats).
 fn same_bits(a: &[f64], b: &[f64]) -> bool {
     a.len() == b.len() && a.iter().zip(b).fold(0u64, |acc, (x, y)| acc | (x.to_bits() ^ y.to_bits())) == 0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::Point;
+
+    /// A small deterministic generator of numbers in `[-1, 1)`.
+    fn noise(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            (s >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+
+    /// The largest change of any element's relative rotations between two
+    /// displacement states, from the modes themselves (the definition the
+    /// continuity check's cheap bound stands in for).
+    fn largest_mode_change(s: &Solver, a: &[f64], b: &[f64]) -> f64 {
+        let mut worst: f64 = 0.0;
+        for ((e, &(i, j)), q0) in s.elements.iter().zip(&s.pairs).zip(&s.rest_local) {
+            let ma = element::modes(s.model, e, &local_q(q0, a, i, j), q0);
+            let mb = element::modes(s.model, e, &local_q(q0, b, i, j), q0);
+            worst = worst.max((ma.r2 - mb.r2).abs()).max((ma.r3 - mb.r3).abs());
+        }
+        worst
+    }
+
+    /// The continuity check against the modes' changes, on curves (open,
+    /// closed, with corners) moved from near rest by motions from tiny to
+    /// several radians: the same verdict every time, both verdicts seen.
+    #[test]
+    fn the_continuity_check_agrees_with_the_modes_changes() {
+        let mut rnd = noise(7);
+        let (mut pass, mut fail) = (0, 0);
+        for case in 0..400 {
+            let n = 3 + case % 9;
+            let closed = case % 3 == 0;
+            let points: Vec<Point> = (0..n)
+                .map(|k| {
+                    let t = k as f64 / n as f64 * std::f64::consts::TAU;
+                    let r = 2.0 + 0.6 * rnd();
+                    if closed { Point::new(r * t.cos(), r * t.sin()) } else { Point::new(k as f64, 0.5 * rnd()) }
+                })
+                .collect();
+            let curve = Curve::new(points, closed).unwrap();
+            let model = [ModelKind::Nonlinear, ModelKind::Corotational, ModelKind::Linear][case % 3];
+            let s = Solver::new(&curve, &Material::default(), model).unwrap();
+            // near rest: every relative rotation well inside (-1, 1)
+            let a: Vec<f64> = (0..3 * n).map(|_| 0.05 * rnd()).collect();
+            let size = 10f64.powf(-2.0 + 2.5 * (rnd() + 1.0) / 2.0);
+            // (every dof, or positions only: chords swung with no vertex turned)
+            let rotations = if case % 2 == 0 { 1.0 } else { 0.0 };
+            let b: Vec<f64> = a.iter().enumerate().map(|(i, v)| v + size * rnd() * if i % 3 == 2 { rotations } else { 1.0 }).collect();
+            let reference = largest_mode_change(&s, &a, &b) <= 1.5;
+            assert_eq!(s.follows_continuously(&a, &b), reference, "case {case}: size {size}");
+            if reference { pass += 1 } else { fail += 1 }
+        }
+        assert!(pass > 50 && fail > 50, "{pass} continuous, {fail} jumps");
+    }
+
+    /// A rigid turn of the whole curve by 2 radians changes no relative
+    /// rotation (the cheap bound cannot tell, the exact modes can); turning
+    /// one vertex by 1.4 or 1.6 radians is on either side of the limit.
+    #[test]
+    fn the_continuity_check_sees_rigid_turns_and_single_vertex_turns() {
+        let points: Vec<Point> = (0..5).map(|k| Point::new(k as f64, 0.0)).collect();
+        let curve = Curve::new(points, false).unwrap();
+        let s = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+        let a = vec![0.0; 15];
+        let (c, sn) = (2.0f64.cos(), 2.0f64.sin());
+        let mut turned = vec![0.0; 15];
+        for k in 0..5 {
+            let x = k as f64;
+            turned[3 * k] = c * x - x;
+            turned[3 * k + 1] = sn * x;
+            turned[3 * k + 2] = 2.0;
+        }
+        assert!(s.follows_continuously(&a, &turned));
+        for (angle, expected) in [(1.4, true), (1.6, false)] {
+            let mut b = a.clone();
+            b[3 * 2 + 2] = angle;
+            assert_eq!(s.follows_continuously(&a, &b), expected, "vertex turned by {angle}");
+        }
+    }
 }
