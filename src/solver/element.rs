@@ -209,7 +209,7 @@ impl CoreEvaluation {
 
 /// [`evaluate`] in the core unknowns: what the assembly uses, a 4x4 Hessian
 /// instead of a 6x6 one.
-#[inline]
+#[inline(always)]
 pub fn evaluate_core(model: ModelKind, rest: &ElementRest, c: &[f64; 4], c0: &[f64; 4]) -> CoreEvaluation {
     if model == ModelKind::Linear {
         let (m, b) = linear_modes(rest, c, c0);

@@ -1058,25 +1058,33 @@ impl Solver {
     /// thousand). `acc` is working storage of `3 n` entries.
     fn turn_with_chords(&self, q: &[f64], trial: &mut [f64], fixed: &[bool], acc: &mut [f64]) {
         // acc[e]: how much further than linearised element e's chord turned
-        for (e, (&(a, b), q0)) in self.pairs.iter().zip(&self.rest_local).enumerate() {
-            let (c0, c1) = (local_q(q0, q, a, b), local_q(q0, trial, a, b));
-            let (cx, cy, nx, ny) = (c0[3], c0[4], c1[3], c1[4]);
+        // (the chords of local_q, read directly)
+        let chord = |u: &[f64], a: usize, b: usize, q0: &[f64; 6]| (q0[3] + (u[3 * b] - u[3 * a]), q0[4] + (u[3 * b + 1] - u[3 * a + 1]));
+        for ((&(a, b), q0), out) in self.pairs.iter().zip(&self.rest_local).zip(acc.iter_mut()) {
+            let ((cx, cy), (nx, ny)) = (chord(q, a, b, q0), chord(trial, a, b, q0));
             let (dx, dy) = (nx - cx, ny - cy);
             // (atan2 for every turn: which side a rod pushed exactly along
             // its axis buckles to is decided by round-off, and the paper's
             // figure 3 script depends on it)
             let turned = (cx * ny - cy * nx).atan2(cx * nx + cy * ny);
-            acc[e] = turned - (cx * dy - cy * dx) / (cx * cx + cy * cy);
+            *out = turned - (cx * dy - cy * dx) / (cx * cx + cy * cy);
         }
-        for v in 0..self.n {
+        // Per vertex, the mean over its elements (v - 1 and v; a closed
+        // curve's vertex 0 has n - 1 and 0), summed in that order.
+        let (n, ne) = (self.n, self.elements.len());
+        for v in 0..n {
             let i = 3 * v + 2;
             if fixed[i] {
                 continue;
             }
-            let (sum, count) = self.elements_at(v).fold((0.0, 0.0), |(s, c), e| (s + acc[e], c + 1.0));
-            if count > 0.0 {
-                trial[i] += sum / count;
-            }
+            let before = if v > 0 { Some(v - 1) } else { (ne == n).then(|| ne - 1) };
+            let after = (v < ne).then_some(v);
+            let mean = match (before, after) {
+                (Some(p), Some(e)) => (0.0 + acc[p] + acc[e]) / 2.0,
+                (Some(e), None) | (None, Some(e)) => 0.0 + acc[e],
+                (None, None) => continue,
+            };
+            trial[i] += mean;
         }
     }
 
@@ -1616,7 +1624,7 @@ fn assemble_run(
 /// a chord is that of the displacements, not of the absolute positions
 /// (which, on a curve 100,000 segments long, would round every chord at
 /// 1e-11 and fill the residual and tangent with spurious axial forces).
-#[inline]
+#[inline(always)]
 fn local_q(q0: &[f64; 6], u: &[f64], a: usize, b: usize) -> [f64; 6] {
     [
         0.0,
@@ -1630,7 +1638,7 @@ fn local_q(q0: &[f64; 6], u: &[f64], a: usize, b: usize) -> [f64; 6] {
 
 /// Energy, gradient and core Hessian of the element joining `a` and `b` at
 /// displacements `u` (its rest unknowns `q0`, see [`local_q`]).
-#[inline]
+#[inline(always)]
 fn evaluate_at(model: ModelKind, e: &ElementRest, q0: &[f64; 6], u: &[f64], a: usize, b: usize) -> element::CoreEvaluation {
     element::evaluate_core(model, e, &element::core_of(&local_q(q0, u, a, b)), &element::core_of(q0))
 }
