@@ -387,7 +387,12 @@ struct Prepared {
     /// Whether its factor is of the modified (positive definite) tangent.
     modified: bool,
     rows: Vec<Row>,
-    zfixed: Vec<bool>,
+    /// The chain dofs the factor holds (see [`chain_mask`]), as a list.
+    zheld: Vec<usize>,
+    /// The vertices whose rotation is prescribed, in order.
+    turned: Vec<usize>,
+    /// The prescribed dofs (of `fixed`), in order.
+    held: Vec<usize>,
     released: Option<usize>,
     /// The released rotation's column of the tangent (off its own row) and
     /// its nonzero entries.
@@ -606,7 +611,9 @@ impl ChainSolve {
                 fixed: fixed.to_vec(),
                 modified: modify,
                 rows,
-                zfixed,
+                zheld: (0..zfixed.len()).filter(|&i| zfixed[i]).collect(),
+                turned: (0..n).filter(|&v| fixed[3 * v + 2]).collect(),
+                held: (0..fixed.len()).filter(|&i| fixed[i]).collect(),
                 released,
                 kcol,
                 knz,
@@ -628,17 +635,15 @@ impl ChainSolve {
         let mut rho = self.column(n3);
         let mut b0 = std::mem::take(&mut self.b0);
         let p = self.prepared.as_ref()?;
-        let Prepared { fixed, rows, zfixed, released, kcol, knz, ycol, zcols, nr, d, eig, .. } = p;
+        let Prepared { fixed, rows, zheld, turned, held, released, kcol, knz, ycol, zcols, nr, d, eig, .. } = p;
         let (fixed, released, nr) = (fixed.as_slice(), *released, *nr);
         let size = nr + rows.len();
         let nc = rows.len();
         let factor = &self.factor;
         let g_at = |i: usize| g.map_or(0.0, |g| if fixed[i] { g[i] } else { 0.0 });
         let clear_fixed = |x: &mut [f64]| {
-            for i in 0..n3 {
-                if zfixed[i] {
-                    x[i] = 0.0;
-                }
+            for &i in zheld {
+                x[i] = 0.0;
             }
         };
         let solve = |mut x: Vec<f64>| -> Vec<f64> {
@@ -664,8 +669,8 @@ impl ChainSolve {
         let b_base = [-suffix[0], -suffix[1]];
         // The prescribed rotations move the right-hand side by -K_zF g_F.
         y0.copy_from_slice(&b0);
-        for v in 0..n {
-            if fixed[3 * v + 2] && g_at(3 * v + 2) != 0.0 {
+        for &v in turned {
+            if g_at(3 * v + 2) != 0.0 {
                 krel.add_theta_column(v, -g_at(3 * v + 2), &mut y0);
             }
         }
@@ -764,18 +769,19 @@ impl ChainSolve {
             (rb, rg)
         };
         let (mut dz, mut u, cancelled) = bordered(y0, b_z, b_base, &gr);
-        for v in 0..n {
-            if fixed[3 * v + 2] {
-                dz[3 * v] = g_at(3 * v + 2);
-            }
+        for &v in turned {
+            dz[3 * v] = g_at(3 * v + 2);
         }
         if refine || cancelled > 1e3 {
             let (rb, rg) = residual(&dz, &u, &b0, b_base, &gr, &mut rho);
             let rho_z = released.map_or(0.0, |z| rho[z]);
             let (cz, cu, _) = bordered(solve(rho), rho_z, rb, &rg);
-            for i in 0..n3 {
-                if !zfixed[i] || Some(i) == released {
-                    dz[i] += cz[i];
+            // (every dof but the held ones, the released rotation included)
+            let kept: Vec<f64> = zheld.iter().map(|&i| dz[i]).collect();
+            dz.iter_mut().zip(&cz).for_each(|(a, b)| *a += b);
+            for (&i, &v) in zheld.iter().zip(&kept) {
+                if Some(i) != released {
+                    dz[i] = v;
                 }
             }
             u.iter_mut().zip(&cu).for_each(|(a, b)| *a += b);
@@ -784,16 +790,15 @@ impl ChainSolve {
         // Positions are the base plus the chords before them; prescribed
         // values exactly as given.
         let (mut x, mut y) = (u[0], u[1]);
-        let mut finite = true;
-        for (v, (out, fx)) in dq.chunks_exact_mut(3).zip(fixed.chunks_exact(3)).enumerate() {
-            let p = [x, y, dz[3 * v]];
-            for k in 0..3 {
-                out[k] = if fx[k] { g_at(3 * v + k) } else { p[k] };
-            }
-            finite &= out[0].is_finite() & out[1].is_finite() & out[2].is_finite();
+        for (v, out) in dq.chunks_exact_mut(3).enumerate() {
+            out.copy_from_slice(&[x, y, dz[3 * v]]);
             x += dz[3 * v + 1];
             y += dz[3 * v + 2];
         }
+        for &i in held {
+            dq[i] = g_at(i);
+        }
+        let finite = dq.iter().all(|v| v.is_finite());
         // The vectors go back for the next call.
         self.b0 = b0;
         self.pool.push(dz);
