@@ -440,14 +440,14 @@ impl ChainSolve {
     /// [`ChainSolve::step`] with the factor of the latest one that found the
     /// tangent positive definite, if it was for the same `fixed` mask:
     /// `None` if there is none. A step from a factor made at a nearby
-    /// configuration (a predictor from the previous equilibrium, say).
-    pub fn step_again(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64]) -> Option<usize> {
+    /// configuration (a predictor from the previous equilibrium, say); with
+    /// `refine`, one step of iterative refinement against `krel` (which
+    /// the factor is not of) follows whatever the cancellation.
+    pub fn step_again(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64], refine: bool) -> Option<usize> {
         if !self.prepared.as_ref().is_some_and(|p| !p.modified && p.fixed == fixed) {
             return None;
         }
-        // one refinement against this tangent always: the factor is of
-        // another one
-        self.solve_prepared(krel, r, g, dq, true)
+        self.solve_prepared(krel, r, g, dq, refine)
     }
 
     /// Forgets the prepared factor (its tangent is no longer near).

@@ -212,6 +212,8 @@ pub struct Solver {
     /// Vectors of `3 n` entries a solve used, for the next one (a fresh
     /// vector of a long curve's size costs the allocator fresh pages).
     pool: Vec<Vec<f64>>,
+    /// Iterations the latest Newton solve ([`Solver::newton_within`]) took.
+    newton_iterations: usize,
 }
 
 /// Working vectors of [`Solver::newton_within`] and [`Solver::substep`]
@@ -287,6 +289,7 @@ impl Solver {
             last: None,
             buffers: Buffers::default(),
             pool: Vec::new(),
+            newton_iterations: 0,
         })
     }
 
@@ -1006,7 +1009,14 @@ impl Solver {
         }
         // The factor of the Newton iteration that led to `q` (one step from
         // it) serves the predictor if there is one; else a fresh one.
-        let again = self.options.reuse_factor && self.chain.step_again(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
+        // It is refined against the tangent at `q` when that Newton solve
+        // took more than one iteration: the path is nonlinear there, and on
+        // long fine rods the refined predictor saves iterations (140 against
+        // 158 for five drags of a 100,000-segment rod of EA = 100), while
+        // after a one-iteration solve (most drags) it changes nothing and
+        // cost 9% of a 10,000-vertex step.
+        let refine = self.newton_iterations > 1;
+        let again = self.options.reuse_factor && self.chain.step_again(&self.krel, &r, Some(&dc), fixed, &mut rhs, refine) == Some(0);
         let chained = again || self.chain.step(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
         let factored = chained || {
             // the plain elimination: rhs = -(r_f + K_fc dq_c)
@@ -1128,7 +1138,9 @@ impl Solver {
     /// [`Solver::newton`] with at most `budget` iterations.
     fn newton_within(&mut self, q: &mut [f64], fixed: &[bool], f: &[f64], report: &mut Report, budget: usize) -> Result<(), SolveError> {
         let mut buffers = std::mem::take(&mut self.buffers).sized(q.len());
+        let before = report.iterations;
         let result = self.newton_in(q, fixed, f, report, budget, &mut buffers);
+        self.newton_iterations = report.iterations - before;
         self.buffers = buffers;
         result
     }
