@@ -214,6 +214,20 @@ pub struct Solver {
     pool: Vec<Vec<f64>>,
     /// Iterations the latest Newton solve ([`Solver::newton_within`]) took.
     newton_iterations: usize,
+    /// Whether it ended on a residual within the cheap floor ([`Residual::cheap`]).
+    newton_cheap: bool,
+    floors: FloorCache,
+}
+
+/// Round-off floors of vertices at the latest assembly's configuration
+/// ([`Solver::round_off_floor_cached`]).
+#[derive(Clone, Debug, Default)]
+struct FloorCache {
+    /// Counts assemblies.
+    assembly: u64,
+    /// Per vertex: the assembly its floor is of (`u64::MAX`: none).
+    stamp: Vec<u64>,
+    value: Vec<[f64; 3]>,
 }
 
 /// Working vectors of [`Solver::newton_within`] and [`Solver::substep`]
@@ -244,6 +258,9 @@ struct Residual {
     /// Within a looser tolerance (1e-7, and a wider round-off floor): good
     /// enough to stop when no step can make progress any more.
     near: bool,
+    /// Within the tolerance or the cheap part of its floor everywhere (no
+    /// dof needed its full round-off floor).
+    cheap: bool,
 }
 
 impl Solver {
@@ -290,6 +307,8 @@ impl Solver {
             buffers: Buffers::default(),
             pool: Vec::new(),
             newton_iterations: 0,
+            newton_cheap: false,
+            floors: FloorCache::default(),
         })
     }
 
@@ -431,6 +450,8 @@ impl Solver {
     /// The absolute tangent waits until the plain elimination asks for it
     /// ([`Solver::absolute_tangent`]).
     fn assemble(&mut self, q: &[f64], hessian: bool) -> f64 {
+        // (the round-off floors known are of the configuration before)
+        self.floors.assembly += 1;
         self.grad.iter_mut().for_each(|g| *g = 0.0);
         self.gabs.iter_mut().for_each(|g| *g = 0.0);
         // (forces alone leave the cached tangent's configuration behind)
@@ -535,7 +556,7 @@ impl Solver {
 
     /// Residual `grad - f` on free dofs into `r` (zero on fixed ones) after
     /// an assembly, with the convergence test.
-    fn residual(&self, energy: f64, q: &[f64], f: &[f64], fixed: &[bool], r: &mut [f64]) -> Residual {
+    fn residual(&mut self, energy: f64, q: &[f64], f: &[f64], fixed: &[bool], r: &mut [f64]) -> Residual {
         let tol = self.options.tolerance;
         let cheap_floor = 8.0 * self.force_floor();
         // One pass without branches: residual, its largest entry, the work
@@ -554,14 +575,12 @@ impl Solver {
         let potential = energy - work;
         // Within the tolerance or its floor's cheap part everywhere: done.
         if excess <= cheap_floor {
-            return Residual { potential, max_abs, converged: true, near: true };
+            return Residual { potential, max_abs, converged: true, near: true, cheap: true };
         }
         // Else the dofs past the cheap floor against the full one (which
         // reads the tangent at their vertex).
         let mut converged = true;
         let mut near = true;
-        // the floors of the latest vertex that needed them
-        let mut floors: Option<(usize, [f64; 3])> = None;
         for i in 0..r.len() {
             let a = r[i].abs();
             let scale = self.gabs[i] + f[i].abs();
@@ -574,11 +593,7 @@ impl Solver {
             if !converged && a <= 1e-7 * scale + 8.0 * cheap_floor {
                 continue;
             }
-            let v = i / 3;
-            if floors.is_none_or(|(w, _)| w != v) {
-                floors = Some((v, self.round_off_floor(v, q)));
-            }
-            let floor = floors.map_or(0.0, |(_, f)| f[i % 3]);
+            let floor = self.round_off_floor_cached(i / 3, q)[i % 3];
             if a > allowed + 8.0 * floor {
                 converged = false;
                 if a > 1e-7 * scale + 64.0 * floor {
@@ -587,7 +602,7 @@ impl Solver {
                 }
             }
         }
-        Residual { potential, max_abs, converged, near }
+        Residual { potential, max_abs, converged, near, cheap: false }
     }
 
     /// The force on the dofs of vertex `v` that rounding causes, below
@@ -619,6 +634,23 @@ impl Solver {
             }
         }
         acc.map(|x| atol + f64::EPSILON * x)
+    }
+
+    /// [`Solver::round_off_floor`] at the latest assembly's configuration
+    /// `u`, computed once per vertex and assembly: a converged state's
+    /// residual is taken several times (the last Newton test, the solve's
+    /// report, the next solve's predictor), and near the round-off floor a
+    /// tenth of the dofs may need their floor.
+    fn round_off_floor_cached(&mut self, v: usize, u: &[f64]) -> [f64; 3] {
+        if self.floors.stamp.len() != self.n {
+            self.floors.stamp = vec![u64::MAX; self.n];
+            self.floors.value = vec![[0.0; 3]; self.n];
+        }
+        if self.floors.stamp[v] != self.floors.assembly {
+            self.floors.value[v] = self.round_off_floor(v, u);
+            self.floors.stamp[v] = self.floors.assembly;
+        }
+        self.floors.value[v]
     }
 
     /// The elements meeting at vertex `v`: `v - 1` and `v` (element `n - 1`
@@ -1009,13 +1041,19 @@ impl Solver {
         }
         // The factor of the Newton iteration that led to `q` (one step from
         // it) serves the predictor if there is one; else a fresh one.
-        // It is refined against the tangent at `q` when that Newton solve
-        // took more than one iteration: the path is nonlinear there, and on
-        // long fine rods the refined predictor saves iterations (140 against
-        // 158 for five drags of a 100,000-segment rod of EA = 100), while
-        // after a one-iteration solve (most drags) it changes nothing and
-        // cost 9% of a 10,000-vertex step.
-        let refine = self.newton_iterations > 1;
+        // Its step gets one step of iterative refinement against the
+        // tangent at `q` (the factor is of the tangent one Newton step away)
+        // when the Newton solve that led to `q` took more than one iteration
+        // or ended past the residual's cheap floor. Measured, after a
+        // one-iteration solve that ended within it (most drags of open
+        // curves): the refinement (a product, a solve and a bordered update)
+        // changed no iteration count and cost 8% of a 10,000-vertex step.
+        // Where the path is more nonlinear (long fine rods, the paper's
+        // figure scripts) every solve takes several iterations and the
+        // predictor is always refined, as before; on closed curves an
+        // unrefined predictor's solve tends to end at the round-off floor,
+        // which makes every residual there costlier than the refinement.
+        let refine = self.newton_iterations > 1 || !self.newton_cheap;
         let again = self.options.reuse_factor && self.chain.step_again(&self.krel, &r, Some(&dc), fixed, &mut rhs, refine) == Some(0);
         let chained = again || self.chain.step(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
         let factored = chained || {
@@ -1139,6 +1177,7 @@ impl Solver {
     fn newton_within(&mut self, q: &mut [f64], fixed: &[bool], f: &[f64], report: &mut Report, budget: usize) -> Result<(), SolveError> {
         let mut buffers = std::mem::take(&mut self.buffers).sized(q.len());
         let before = report.iterations;
+        self.newton_cheap = false;
         let result = self.newton_in(q, fixed, f, report, budget, &mut buffers);
         self.newton_iterations = report.iterations - before;
         self.buffers = buffers;
@@ -1196,6 +1235,7 @@ impl Solver {
                 return Ok(());
             }
             if res.converged && inertia_known && negative_dir.is_none() {
+                self.newton_cheap = res.cheap;
                 return Ok(());
             }
             report.iterations += 1;
@@ -1721,6 +1761,25 @@ mod tests {
             if reference { pass += 1 } else { fail += 1 }
         }
         assert!(pass > 50 && fail > 50, "{pass} continuous, {fail} jumps");
+    }
+
+    /// The cached round-off floors are those of the latest assembly's
+    /// configuration: computed afresh after every assembly, equal to the
+    /// uncached ones.
+    #[test]
+    fn cached_round_off_floors_follow_the_assembly() {
+        let mut rnd = noise(11);
+        let points: Vec<Point> = (0..12).map(|k| Point::new(k as f64, 0.3 * rnd())).collect();
+        let curve = Curve::new(points, false).unwrap();
+        let mut s = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+        for _ in 0..3 {
+            let u: Vec<f64> = (0..36).map(|_| 0.2 * rnd()).collect();
+            s.assemble(&u, true);
+            for v in [0, 5, 11, 5] {
+                let (cached, fresh) = (s.round_off_floor_cached(v, &u), s.round_off_floor(v, &u));
+                assert_eq!(cached.map(f64::to_bits), fresh.map(f64::to_bits), "vertex {v}");
+            }
+        }
     }
 
     /// A rigid turn of the whole curve by 2 radians changes no relative
