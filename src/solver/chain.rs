@@ -72,14 +72,6 @@ impl ChainTangent {
         self.diag.len()
     }
 
-    pub fn fill_zero(&mut self) {
-        self.diag.iter_mut().for_each(|m| *m = Matrix3::zeros());
-        self.link.iter_mut().for_each(|m| *m = Vector3::zeros());
-        if let Some(c) = self.corner.as_mut() {
-            *c = Vector3::zeros();
-        }
-    }
-
     /// Adds the core Hessian `h` (over `(theta_a, d, theta_b)`, see
     /// [`super::element::CORE`]) of the element joining `a` and `b`: either
     /// `b = a + 1`, or the closing element `a = n - 1, b = 0`.

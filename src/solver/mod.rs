@@ -457,7 +457,11 @@ impl Solver {
         // (forces alone leave the cached tangent's configuration behind)
         self.chain_fresh = hessian;
         if hessian {
-            self.krel.fill_zero();
+            // (the runs below write every block and link of the chain
+            // tangent, as sums from zero: only the corner is cleared)
+            if let Some(c) = self.krel.corner.as_mut() {
+                *c = nalgebra::Vector3::zeros();
+            }
             self.k_fresh = false;
         }
         let closed = self.krel.corner.is_some();
@@ -1631,6 +1635,8 @@ fn assemble_run(
     gabs: &mut [f64],
 ) -> RunPartial {
     let mut out = RunPartial { energy: 0.0, chain_last: 0.0, grad_last: [0.0; 3], gabs_last: [0.0; 3] };
+    // The rotation entry the element before left for the next block.
+    let mut carry = 0.0f64;
     for (la, (e, q0)) in elements.iter().zip(rest_local).enumerate() {
         let (a, b) = (first + la, first + la + 1);
         let ev = evaluate_at(ctx.model, e, q0, ctx.q, a, b);
@@ -1655,16 +1661,35 @@ fn assemble_run(
             }
         }
         if ctx.hessian {
+            // Written, not added: the block of `la` is element la's part
+            // plus, in its rotation entry, the part of the element before
+            // (carried), each a sum from zero as an accumulation into a
+            // cleared tangent makes it.
             let h = &ev.hess;
-            chain::add_core_blocks(&mut cdiag[la], h);
+            let mut block = nalgebra::Matrix3::from_fn(|i, j| 0.0 + h[i][j]);
+            block[(0, 0)] = carry + h[0][0];
+            cdiag[la] = block;
             if la < link.len() {
-                link[la] += nalgebra::Vector3::new(h[3][0], h[3][1], h[3][2]);
+                link[la] = nalgebra::Vector3::new(0.0 + h[3][0], 0.0 + h[3][1], 0.0 + h[3][2]);
             }
             if inside {
-                cdiag[lb][(0, 0)] += h[3][3];
+                carry = 0.0 + h[3][3];
             } else {
                 out.chain_last += h[3][3];
             }
+        }
+    }
+    // A vertex past the run's last element within its slices (the last
+    // vertex of an open curve, or of a closed one before its closing
+    // element) has no element of its own here: only the carried entry.
+    if ctx.hessian && elements.len() < cdiag.len() {
+        for b in &mut cdiag[elements.len()..] {
+            *b = nalgebra::Matrix3::zeros();
+        }
+        cdiag[elements.len()][(0, 0)] = carry;
+        let from = elements.len().min(link.len());
+        for l in &mut link[from..] {
+            *l = nalgebra::Vector3::zeros();
         }
     }
     out
