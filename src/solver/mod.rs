@@ -452,8 +452,8 @@ impl Solver {
     fn assemble(&mut self, q: &[f64], hessian: bool) -> f64 {
         // (the round-off floors known are of the configuration before)
         self.floors.assembly += 1;
-        self.grad.iter_mut().for_each(|g| *g = 0.0);
-        self.gabs.iter_mut().for_each(|g| *g = 0.0);
+        // (the element runs below write every entry of the gradient and
+        // its magnitudes, and of the chain tangent's blocks and links)
         // (forces alone leave the cached tangent's configuration behind)
         self.chain_fresh = hessian;
         if hessian {
@@ -1635,8 +1635,10 @@ fn assemble_run(
     gabs: &mut [f64],
 ) -> RunPartial {
     let mut out = RunPartial { energy: 0.0, chain_last: 0.0, grad_last: [0.0; 3], gabs_last: [0.0; 3] };
-    // The rotation entry the element before left for the next block.
+    // What the element before left for the next vertex: the rotation entry
+    // of its block, its gradient and magnitudes.
     let mut carry = 0.0f64;
+    let (mut carry_grad, mut carry_gabs) = ([0.0f64; 3], [0.0f64; 3]);
     for (la, (e, q0)) in elements.iter().zip(rest_local).enumerate() {
         let (a, b) = (first + la, first + la + 1);
         let ev = evaluate_at(ctx.model, e, q0, ctx.q, a, b);
@@ -1645,14 +1647,16 @@ fn assemble_run(
         let inside = lb < cdiag.len();
         let ga: [f64; 3] = std::array::from_fn(|k| ev.grad_at(k));
         let gb: [f64; 3] = std::array::from_fn(|k| ev.grad_at(3 + k));
+        // (written as the tangent's blocks are: what the element before
+        // left, carried, plus this element's part)
         for k in 0..3 {
-            grad[3 * la + k] += ga[k];
-            gabs[3 * la + k] += ga[k].abs();
+            grad[3 * la + k] = carry_grad[k] + ga[k];
+            gabs[3 * la + k] = carry_gabs[k] + ga[k].abs();
         }
         if inside {
             for k in 0..3 {
-                grad[3 * lb + k] += gb[k];
-                gabs[3 * lb + k] += gb[k].abs();
+                carry_grad[k] = 0.0 + gb[k];
+                carry_gabs[k] = 0.0 + gb[k].abs();
             }
         } else {
             for k in 0..3 {
@@ -1681,7 +1685,14 @@ fn assemble_run(
     }
     // A vertex past the run's last element within its slices (the last
     // vertex of an open curve, or of a closed one before its closing
-    // element) has no element of its own here: only the carried entry.
+    // element) has no element of its own here: only the carried entries.
+    let past = elements.len();
+    if past < cdiag.len() {
+        for k in 0..3 {
+            grad[3 * past + k] = carry_grad[k];
+            gabs[3 * past + k] = carry_gabs[k];
+        }
+    }
     if ctx.hessian && elements.len() < cdiag.len() {
         for b in &mut cdiag[elements.len()..] {
             *b = nalgebra::Matrix3::zeros();
