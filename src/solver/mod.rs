@@ -1149,15 +1149,23 @@ impl Solver {
         // at an angle phi <= pi satisfy |u - v| >= 2 min(|u|, |v|) phi / pi.
         // Only where the bound is not below 0.5 is the change computed
         // exactly. (Squared, the bound's chord part needs no square root:
-        // 2 chord_turn < m is pi^2 |u - v|^2 < m^2 min(|u|^2, |v|^2).)
+        // 2 chord_turn < m is pi^2 |u - v|^2 < m^2 min(|u|^2, |v|^2); where
+        // that holds by a margin the bound is below 0.5 whatever the
+        // rounding, else the bound is computed as it always was, so that
+        // the verdict near its threshold is the same too.)
         let pi2 = std::f64::consts::PI * std::f64::consts::PI;
         for ((e, &(i, j)), q0) in self.elements.iter().zip(&self.pairs).zip(&self.rest_local) {
             let turn = (b[3 * i + 2] - a[3 * i + 2]).abs().max((b[3 * j + 2] - a[3 * j + 2]).abs());
             let (ux, uy) = (q0[3] + (a[3 * j] - a[3 * i]), q0[4] + (a[3 * j + 1] - a[3 * i + 1]));
             let (vx, vy) = (q0[3] + (b[3 * j] - b[3 * i]), q0[4] + (b[3 * j + 1] - b[3 * i + 1]));
             let (dx, dy) = (vx - ux, vy - uy);
+            let (dd2, l2) = (dx * dx + dy * dy, (ux * ux + uy * uy).min(vx * vx + vy * vy));
             let m = 0.5 - 2.0 * turn;
-            if m > 0.0 && pi2 * (dx * dx + dy * dy) < m * m * (ux * ux + uy * uy).min(vx * vx + vy * vy) {
+            if m > 1e-3 && pi2 * dd2 < 0.99 * (m * m * l2) {
+                continue;
+            }
+            let chord_turn = std::f64::consts::FRAC_PI_2 * (dd2 / l2).sqrt();
+            if turn * 2.0 + 2.0 * chord_turn < 0.5 {
                 continue;
             }
             let ma = element::modes(self.model, e, &local_q(q0, a, i, j), q0);
@@ -1797,6 +1805,20 @@ mod tests {
             if reference { pass += 1 } else { fail += 1 }
         }
         assert!(pass > 50 && fail > 50, "{pass} continuous, {fail} jumps");
+    }
+
+    /// A motion whose cheap bound is 0.5 to within rounding while its
+    /// relative rotation crosses the wrap at pi (found by a reviewer): the
+    /// squared bound alone said the sub-step follows; the bound as computed
+    /// before (and the modes) say it jumps.
+    #[test]
+    fn the_continuity_check_keeps_its_verdict_at_the_bounds_threshold() {
+        let curve = Curve::new(vec![Point::new(0.0, 0.0), Point::new(1.0, 0.0)], false).unwrap();
+        let s = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+        let a = [0.0, 0.0, 2.878542210342797, -0.07809167694070662, -0.19295073981672528, 0.0];
+        let b = [0.0, 0.0, 2.878542210342797, -0.12037945813445317, -0.3367679415413257, 0.0];
+        assert!(largest_mode_change(&s, &a, &b) > 1.5);
+        assert!(!s.follows_continuously(&a, &b));
     }
 
     /// The cached round-off floors are those of the latest assembly's
