@@ -216,6 +216,9 @@ pub struct Solver {
     newton_iterations: usize,
     /// Whether it ended on a residual within the cheap floor ([`Residual::cheap`]).
     newton_cheap: bool,
+    /// Predictor steps left that are refined whatever the solve before
+    /// them, and the next such stretch's length (see [`Solver::substep`]).
+    refine_stretch: (u32, u32),
     floors: FloorCache,
 }
 
@@ -308,6 +311,7 @@ impl Solver {
             pool: Vec::new(),
             newton_iterations: 0,
             newton_cheap: false,
+            refine_stretch: (0, 4),
             floors: FloorCache::default(),
         })
     }
@@ -1057,7 +1061,11 @@ impl Solver {
         // predictor is always refined, as before; on closed curves an
         // unrefined predictor's solve tends to end at the round-off floor,
         // which makes every residual there costlier than the refinement.
-        let refine = self.newton_iterations > 1 || !self.newton_cheap;
+        // An unrefined predictor whose solve then took more than one
+        // iteration (closed curves, say) has the refinement back for a
+        // stretch of steps, doubling each time (4, 8, ... up to 1024), so
+        // that steps do not alternate between the two.
+        let refine = self.newton_iterations > 1 || !self.newton_cheap || self.refine_stretch.0 > 0;
         let again = self.options.reuse_factor && self.chain.step_again(&self.krel, &r, Some(&dc), fixed, &mut rhs, refine) == Some(0);
         let chained = again || self.chain.step(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
         let factored = chained || {
@@ -1096,6 +1104,15 @@ impl Solver {
             return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
         }
         self.newton_within(trial, fixed, f, report, budget)?;
+        if again {
+            let (left, next) = &mut self.refine_stretch;
+            if refine {
+                *left = left.saturating_sub(1);
+            } else if self.newton_iterations > 1 || !self.newton_cheap {
+                *left = *next;
+                *next = (2 * *next).min(1024);
+            }
+        }
         Ok(self.model == ModelKind::Linear || self.follows_continuously(q, trial))
     }
 
