@@ -701,20 +701,21 @@ impl ChainSolve {
             }
             let mut dz = y0;
             let bigger = |m: f64, v: &f64| if v.abs() > m { v.abs() } else { m };
-            let y0_max = dz.iter().fold(0.0f64, bigger);
-            // one pass per column, in chunks the compiler can vectorise
-            for &(col, coef) in &terms {
-                for (x, c) in dz.chunks_exact_mut(4).zip(col.chunks_exact(4)) {
-                    for k in 0..4 {
-                        x[k] += c[k] * coef;
+            // In blocks that stay in cache: the block's largest entry of y0,
+            // every column's term (in the order of `terms`, as one pass per
+            // column would add them), the block's largest entry of dz.
+            let (mut y0_max, mut dz_max) = (0.0f64, 0.0f64);
+            for start in (0..dz.len()).step_by(512) {
+                let end = (start + 512).min(dz.len());
+                let block = &mut dz[start..end];
+                y0_max = block.iter().fold(y0_max, bigger);
+                for &(col, coef) in &terms {
+                    for (x, c) in block.iter_mut().zip(&col[start..end]) {
+                        *x += c * coef;
                     }
                 }
-                let tail = dz.len() / 4 * 4;
-                for (x, c) in dz[tail..].iter_mut().zip(&col[tail..]) {
-                    *x += c * coef;
-                }
+                dz_max = block.iter().fold(dz_max, bigger);
             }
-            let mut dz_max = dz.iter().fold(0.0f64, bigger);
             if let Some(z) = released {
                 dz[z] = u[2];
                 dz_max = dz_max.max(u[2].abs());
