@@ -342,7 +342,15 @@ impl Solver {
 
     /// Displacements from the rest state of absolute unknowns `q`.
     fn displacements(&self, q: &[f64]) -> Vec<f64> {
-        q.iter().zip(&self.rest_q).map(|(a, b)| a - b).collect()
+        let mut u = Vec::new();
+        self.displacements_into(q, &mut u);
+        u
+    }
+
+    /// [`Solver::displacements`] into `u` (overwritten), reusing its storage.
+    fn displacements_into(&self, q: &[f64], u: &mut Vec<f64>) {
+        u.clear();
+        u.extend(q.iter().zip(&self.rest_q).map(|(a, b)| a - b));
     }
 
     /// Total strain energy of a configuration (absolute unknowns).
@@ -456,13 +464,12 @@ impl Solver {
     fn assemble(&mut self, q: &[f64], hessian: bool) -> f64 {
         // (the round-off floors known are of the configuration before)
         self.floors.assembly += 1;
-        // (the element runs below write every entry of the gradient and
-        // its magnitudes, and of the chain tangent's blocks and links)
         // (forces alone leave the cached tangent's configuration behind)
         self.chain_fresh = hessian;
         if hessian {
-            // (the runs below write every block and link of the chain
-            // tangent, as sums from zero: only the corner is cleared)
+            // The element runs below write every entry of the gradient and
+            // its magnitudes, and of the chain tangent's blocks and links,
+            // as sums from zero: only the corner is cleared.
             if let Some(c) = self.krel.corner.as_mut() {
                 *c = nalgebra::Vector3::zeros();
             }
@@ -664,10 +671,15 @@ impl Solver {
     /// The elements meeting at vertex `v`: `v - 1` and `v` (element `n - 1`
     /// closes a closed curve at vertex 0), the one before first.
     fn elements_at(&self, v: usize) -> impl Iterator<Item = usize> + use<> {
+        self.elements_beside(v).into_iter().flatten()
+    }
+
+    /// [`Solver::elements_at`] as `[before, after]`.
+    fn elements_beside(&self, v: usize) -> [Option<usize>; 2] {
         let ne = self.elements.len();
         let before = if v > 0 { Some(v - 1) } else { (ne == self.n).then(|| ne - 1) };
         let after = (v < ne).then_some(v);
-        [before, after].into_iter().flatten()
+        [before, after]
     }
 
     /// The part of [`Solver::round_off_floor`] common to every dof.
@@ -688,9 +700,10 @@ impl Solver {
     /// sub-steps, then loads, with arc-length continuation past limit points.
     /// On failure nothing is changed and the error says why.
     pub fn solve(&mut self, step: Step<'_>) -> Result<Equilibrium, SolveError> {
-        let (mut f0, mut f1) = (self.pooled(), self.pooled());
-        let result = self.solve_from(step, &mut f0, &mut f1);
-        self.pool.extend([f0, f1]);
+        let mut work = [self.pooled(), self.pooled(), self.pooled()];
+        let [f0, f1, q] = &mut work;
+        let result = self.solve_from(step, f0, f1, q);
+        self.pool.extend(work);
         if result.is_err() {
             // the factors of a failed search are of states far from any kept one
             self.chain.forget();
@@ -711,8 +724,9 @@ impl Solver {
         c
     }
 
-    /// [`Solver::solve`] with the load vectors' storage.
-    fn solve_from(&mut self, step: Step<'_>, f0: &mut Vec<f64>, f1: &mut Vec<f64>) -> Result<Equilibrium, SolveError> {
+    /// [`Solver::solve`] with storage for the load vectors and the
+    /// displacements.
+    fn solve_from(&mut self, step: Step<'_>, f0: &mut Vec<f64>, f1: &mut Vec<f64>, q: &mut Vec<f64>) -> Result<Equilibrium, SolveError> {
         let n = self.n;
         step.from.check_fits_count(n)?;
         step.constraints.validate(n)?;
@@ -722,7 +736,6 @@ impl Solver {
 
         // The solver's unknowns are displacements from the rest state.
         let from = step.from.as_slice();
-        let mut q = self.pooled();
         match &self.last {
             Some((state, u)) if same_bits(state, from) => {
                 q.clear();
@@ -731,20 +744,9 @@ impl Solver {
             _ => {
                 // (nor is the factor the latest solve ended with near)
                 self.chain.forget();
-                q.clear();
-                q.extend(from.iter().zip(&self.rest_q).map(|(a, b)| a - b));
+                self.displacements_into(from, q);
             }
         }
-        let result = self.solve_displacements(step, &mut q, f0, f1);
-        self.pool.push(q);
-        result
-    }
-
-    /// [`Solver::solve`] from the displacements `q` of `step.from`, with the
-    /// load vectors `f0` and `f1`.
-    fn solve_displacements(&mut self, step: Step<'_>, q: &mut Vec<f64>, f0: &[f64], f1: &[f64]) -> Result<Equilibrium, SolveError> {
-        let n = self.n;
-        let from = step.from.as_slice();
         let mut fixed = vec![false; 3 * n];
         let mut target = self.pooled_copy(q);
         for c in step.constraints.iter() {
@@ -1138,20 +1140,16 @@ impl Solver {
             let turned = (cx * ny - cy * nx).atan2(cx * nx + cy * ny);
             *out = turned - (cx * dy - cy * dx) / (cx * cx + cy * cy);
         }
-        // Per vertex, the mean over its elements (v - 1 and v; a closed
-        // curve's vertex 0 has n - 1 and 0), summed in that order.
-        let (n, ne) = (self.n, self.elements.len());
-        for v in 0..n {
+        // Per vertex, the mean over its elements, summed in their order.
+        for v in 0..self.n {
             let i = 3 * v + 2;
             if fixed[i] {
                 continue;
             }
-            let before = if v > 0 { Some(v - 1) } else { (ne == n).then(|| ne - 1) };
-            let after = (v < ne).then_some(v);
-            let mean = match (before, after) {
-                (Some(p), Some(e)) => (0.0 + acc[p] + acc[e]) / 2.0,
-                (Some(e), None) | (None, Some(e)) => 0.0 + acc[e],
-                (None, None) => continue,
+            let mean = match self.elements_beside(v) {
+                [Some(p), Some(e)] => (0.0 + acc[p] + acc[e]) / 2.0,
+                [Some(e), None] | [None, Some(e)] => 0.0 + acc[e],
+                [None, None] => continue,
             };
             trial[i] += mean;
         }
