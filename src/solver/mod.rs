@@ -767,8 +767,9 @@ impl Solver {
         };
 
         // Stage 1: prescribed motion under the starting loads.
-        let moved = self.displacement_stage(q, &target, &fixed, f0, &mut report);
-        self.pool.push(target);
+        let (start, mut trial) = (self.pooled_copy(q), self.pooled());
+        let moved = self.displacement_stage(q, &start, &mut trial, &target, &fixed, f0, &mut report);
+        self.pool.extend([target, start, trial]);
         moved?;
         // Stage 2: the loads.
         if f0 != f1 {
@@ -915,26 +916,10 @@ impl Solver {
         Ok(())
     }
 
-    /// Applies the prescribed values in adaptive sub-steps.
-    fn displacement_stage(
-        &mut self,
-        q: &mut Vec<f64>,
-        target: &[f64],
-        fixed: &[bool],
-        f: &[f64],
-        report: &mut Report,
-    ) -> Result<(), SolveError> {
-        let start = self.pooled_copy(q);
-        let mut trial = self.pooled();
-        let result = self.displacement_path(q, &start, &mut trial, target, fixed, f, report);
-        self.pool.extend([start, trial]);
-        result
-    }
-
-    /// [`Solver::displacement_stage`] from `start` (a copy of `q`), with
-    /// storage for the sub-steps' trial states.
+    /// Applies the prescribed values in adaptive sub-steps, from `start` (a
+    /// copy of `q`), with storage for the sub-steps' trial states.
     #[allow(clippy::too_many_arguments)]
-    fn displacement_path(
+    fn displacement_stage(
         &mut self,
         q: &mut Vec<f64>,
         start: &[f64],
