@@ -1700,15 +1700,15 @@ fn assemble_run(
             grad[3 * past + k] = carry_grad[k];
             gabs[3 * past + k] = carry_gabs[k];
         }
-    }
-    if ctx.hessian && elements.len() < cdiag.len() {
-        for b in &mut cdiag[elements.len()..] {
-            *b = nalgebra::Matrix3::zeros();
-        }
-        cdiag[elements.len()][(0, 0)] = carry;
-        let from = elements.len().min(link.len());
-        for l in &mut link[from..] {
-            *l = nalgebra::Vector3::zeros();
+        if ctx.hessian {
+            for b in &mut cdiag[past..] {
+                *b = nalgebra::Matrix3::zeros();
+            }
+            cdiag[past][(0, 0)] = carry;
+            let from = past.min(link.len());
+            for l in &mut link[from..] {
+                *l = nalgebra::Vector3::zeros();
+            }
         }
     }
     out
