@@ -166,8 +166,6 @@ pub fn import(svg: &str, options: &ImportOptions) -> Result<Imported, SvgError> 
     })
 }
 
-/// The segments of the first subpath and whether it is closed (its closing
-/// line included when the subpath ends with `Z`).
 /// Path data with every number of magnitude below `1e-100` written as 0.
 /// kurbo turns an arc into curves through the squares of its endpoints'
 /// difference, which underflow to zero for endpoints that close (a debug
@@ -218,6 +216,8 @@ fn flush_tiny_numbers(d: &str) -> std::borrow::Cow<'_, str> {
     std::borrow::Cow::Owned(out)
 }
 
+/// The segments of the first subpath and whether it is closed (its closing
+/// line included when the subpath ends with `Z`).
 fn first_subpath(path: &BezPath) -> (Vec<PathSeg>, bool) {
     let mut start = None;
     let mut last = KPoint::ORIGIN;
