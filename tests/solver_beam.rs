@@ -2,7 +2,7 @@
 
 mod support;
 
-use flexcurve::model::{Constraints, Load, Material, ModelKind, State, Theory, Vector};
+use flexcurve::model::{Constraints, Dof, Load, Material, ModelKind, State, Theory, Vector};
 use flexcurve::solver::{Solver, Step};
 use std::f64::consts::{PI, TAU};
 use support::{clamp, straight};
@@ -122,6 +122,15 @@ fn large_tip_load_matches_the_elastica() {
     assert!(errors[3] < 2e-3 * len, "finest error {errors:?}");
 }
 
+/// One classical fourth-order Runge-Kutta step of `y' = f(y)`.
+fn rk4<const N: usize>(f: &impl Fn([f64; N]) -> [f64; N], y: [f64; N], h: f64) -> [f64; N] {
+    let k1 = f(y);
+    let k2 = f(std::array::from_fn(|i| y[i] + 0.5 * h * k1[i]));
+    let k3 = f(std::array::from_fn(|i| y[i] + 0.5 * h * k2[i]));
+    let k4 = f(std::array::from_fn(|i| y[i] + h * k3[i]));
+    std::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]))
+}
+
 /// Tip of the extensible elastica by shooting on theta'(0).
 fn elastica_tip(p: f64, len: f64, ei: f64, ea: f64) -> (f64, f64, f64) {
     let integrate = |k0: f64| -> [f64; 4] {
@@ -133,11 +142,7 @@ fn elastica_tip(p: f64, len: f64, ei: f64, ea: f64) -> (f64, f64, f64) {
         };
         let mut y = [0.0, k0, 0.0, 0.0];
         for _ in 0..steps {
-            let k1 = f(y);
-            let k2 = f(std::array::from_fn(|i| y[i] + 0.5 * h * k1[i]));
-            let k3 = f(std::array::from_fn(|i| y[i] + 0.5 * h * k2[i]));
-            let k4 = f(std::array::from_fn(|i| y[i] + h * k3[i]));
-            y = std::array::from_fn(|i| y[i] + h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]));
+            y = rk4(&f, y, h);
         }
         y
     };
@@ -167,7 +172,7 @@ fn prescribed_end_rotation_bends_into_an_arc() {
     let curve = straight(n, len / (n - 1) as f64);
     let mut cons = Constraints::new();
     clamp(&mut cons, &curve, 0);
-    cons.set(n - 1, flexcurve::model::Dof::Theta, PI / 2.0);
+    cons.set(n - 1, Dof::Theta, PI / 2.0);
     let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
     let rest = State::rest(&curve);
     let eq = solver.solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &[] }).unwrap();
@@ -175,4 +180,93 @@ fn prescribed_end_rotation_bends_into_an_arc() {
     let tip = eq.state.point(n - 1);
     assert!((tip.x - r).abs() < 1e-4 * len && (tip.y - r).abs() < 1e-4 * len, "tip {tip} should be at ({r}, {r})");
     assert_eq!(eq.state.theta(n - 1), PI / 2.0, "prescribed rotation holds exactly");
+}
+
+/// A long column clamped at one end and pinned at the other, its pinned end
+/// pushed along the axis by a tenth of the length in one step, buckles into
+/// its first elastica mode (Euler 1744; the clamped-pinned column buckles
+/// first at P = 20.19 EI / L^2), computed here independently by shooting on
+/// the inextensible elastica (the rod's EA / P is about 1e5, so its strain
+/// is negligible):
+///
+/// ```text
+///  EI theta'' = F_x sin(theta) - F_y cos(theta),  x' = cos(theta),  y' = sin(theta)
+///  theta(0) = 0; at s = L: theta' = 0 (the pin carries no moment), y = 0, x = 0.9 L
+/// ```
+/// with Newton on `(theta'(0), F_x, F_y)` from the linear buckling mode.
+/// On 1,000 vertices the plain elimination's round-off made up negative
+/// pivots by the hundred, so the straight compressed column (a saddle with
+/// 164 negative eigenvalues) was accepted: it shortened like a spring.
+#[test]
+fn a_long_column_pushed_along_its_axis_buckles_into_the_elastica() {
+    let n = 1000;
+    let curve = straight(n, 1.0);
+    let len = (n - 1) as f64;
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    cons.set(n - 1, Dof::X, 0.9 * len);
+    cons.set(n - 1, Dof::Y, 0.0);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let rest = State::rest(&curve);
+    let eq = solver.solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &[] }).expect("the push converges");
+    assert!(eq.report.converged);
+    let sway = (0..n).map(|v| eq.state.point(v).y.abs()).fold(0.0, f64::max) / len;
+    let reference = clamped_pinned_elastica_sway(0.9);
+    eprintln!("sway / L: {sway} (elastica {reference}); {:?}", eq.report);
+    assert!((reference - 0.1895).abs() < 1e-3, "the reference is the first mode: {reference}");
+    assert!((sway - reference).abs() < 5e-5, "sway / L {sway} against the elastica's {reference}");
+    assert!((solver.rod_length(&eq.state) / len - 1.0).abs() < 1e-4, "the length is kept");
+    assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "a stable equilibrium");
+}
+
+/// Largest deflection over the length of the clamped-pinned inextensible
+/// elastica whose ends are `ratio` of its length apart (unit length and EI).
+fn clamped_pinned_elastica_sway(ratio: f64) -> f64 {
+    // -> (theta'(1), y(1), x(1) - ratio, max |y|)
+    let shoot = |u: [f64; 3]| -> ([f64; 3], f64) {
+        let [k0, fx, fy] = u;
+        let steps = 4000;
+        let h = 1.0 / steps as f64;
+        let f = |s: [f64; 4]| -> [f64; 4] { [s[1], fx * s[0].sin() - fy * s[0].cos(), s[0].cos(), s[0].sin()] };
+        let (mut s, mut top) = ([0.0, k0, 0.0, 0.0], 0.0f64);
+        for _ in 0..steps {
+            s = rk4(&f, s, h);
+            top = top.max(s[3].abs());
+        }
+        ([s[1], s[3], s[2] - ratio], top)
+    };
+    // The linear mode y = A (b - b x + sin(b x) - b cos(b x)), tan b = b,
+    // with its amplitude A from the shortening (1 - ratio) = 1/2 int y'^2.
+    let b = 4.493409457909064;
+    let slope2: f64 = (0..1000)
+        .map(|i| {
+            let x = (i as f64 + 0.5) / 1000.0;
+            (-b + b * (b * x).cos() + b * b * (b * x).sin()).powi(2)
+        })
+        .sum::<f64>()
+        / 1000.0;
+    let a = (2.0 * (1.0 - ratio) / slope2).sqrt();
+    let mut u = [a * b.powi(3), -b * b, a * b.powi(3)];
+    for _ in 0..30 {
+        let (r, _) = shoot(u);
+        if r.iter().all(|v| v.abs() < 1e-12) {
+            break;
+        }
+        // Newton, the Jacobian by forward differences
+        let mut jac = nalgebra::Matrix3::zeros();
+        for j in 0..3 {
+            let mut du = u;
+            let e = 1e-7 * u[j].abs().max(1.0);
+            du[j] += e;
+            let (r2, _) = shoot(du);
+            for i in 0..3 {
+                jac[(i, j)] = (r2[i] - r[i]) / e;
+            }
+        }
+        let step = jac.lu().solve(&-nalgebra::Vector3::from(r)).expect("a regular Jacobian");
+        u = std::array::from_fn(|i| u[i] + step[i]);
+    }
+    let (r, top) = shoot(u);
+    assert!(r.iter().all(|v| v.abs() < 1e-9), "the shooting converged: {r:?}");
+    top
 }

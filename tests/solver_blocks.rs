@@ -151,7 +151,7 @@ fn random_chain(rng: &mut Rng, n: usize, closed: bool, shift: f64) -> ChainTange
     let mut k = ChainTangent::zeros(n, closed);
     for d in k.diag.iter_mut() {
         let a = random_block(rng);
-        *d = a + a.transpose() + Matrix3::identity() * shift;
+        *d = (a + a.transpose() + Matrix3::identity() * shift).into();
     }
     for l in k.link.iter_mut() {
         *l = Vector3::from_fn(|_, _| rng.uniform(-1.0, 1.0));

@@ -594,15 +594,10 @@ fn inertia_query_counts_like_dense_eigenvalues() {
     assert!(circle_counts[0] == 0 && circle_counts[2] > 0, "circle counts {circle_counts:?}");
 }
 
-/// On an indefinite tangent (a clamped rod held compressed and slightly
-/// bent) the chain solve refuses the plain Newton step, reporting the
-/// inertia, and its modified step is a descent direction of the energy that
-/// leaves the prescribed dofs where they are: the directional derivative
-/// `r . dq` is negative (checked against the energy itself by central
-/// differences).
-#[test]
-fn modified_chain_step_descends_on_an_indefinite_tangent() {
-    use flexcurve::solver::chain::ChainSolve;
+/// A clamped rod held compressed and slightly bent, its far end pinned: the
+/// solver, its configuration, the mask, the chain tangent and the residual
+/// (zero on fixed dofs).
+fn compressed_rod() -> (Solver, State, Constraints, Vec<bool>, flexcurve::solver::chain::ChainTangent, Vec<f64>) {
     let n = 60;
     let curve = straight(n, 1.0);
     let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
@@ -625,25 +620,148 @@ fn modified_chain_step_descends_on_an_indefinite_tangent() {
             r[i] = 0.0;
         }
     }
-    let mut chain = ChainSolve::default();
-    let mut dq = vec![0.0; 3 * n];
-    let negative = chain.step(&kc, &r, None, &fixed, &mut dq).expect("the chain solve applies");
-    assert!(negative > 0, "the compressed rod's tangent must be indefinite");
-    assert_eq!(solver.negative_eigenvalues(&st, &cons), Ok(negative));
-    assert!(chain.step_modified(&kc, &r, &fixed, &mut dq), "a modified step exists");
-    for i in 0..3 * n {
+    (solver, st, cons, fixed, kc, r)
+}
+
+/// `dq` leaves the fixed dofs where they are and descends: the directional
+/// derivative `r . dq` is negative and agrees with central differences of
+/// the energy at `st`.
+fn assert_descends(solver: &Solver, st: &State, fixed: &[bool], r: &[f64], dq: &[f64]) {
+    for i in 0..dq.len() {
         if fixed[i] {
             assert_eq!(dq[i], 0.0, "prescribed dof {i} moved");
         }
     }
-    let slope: f64 = r.iter().zip(&dq).map(|(a, b)| a * b).sum();
+    let q = st.as_slice();
+    let slope: f64 = r.iter().zip(dq).map(|(a, b)| a * b).sum();
     let h = 1e-6 / dq.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let at = |t: f64| solver.strain_energy(&q.iter().zip(&dq).map(|(a, b)| a + t * b).collect::<Vec<_>>());
+    let at = |t: f64| solver.strain_energy(&q.iter().zip(dq).map(|(a, b)| a + t * b).collect::<Vec<_>>());
     let fd = (at(h) - at(-h)) / (2.0 * h);
     assert!(slope < 0.0, "not a descent direction: slope {slope}");
     assert!((fd - slope).abs() <= 1e-4 * slope.abs(), "slope {slope} but the energy's is {fd}");
 }
 
+/// On an indefinite tangent (the compressed rod) the chain solve refuses
+/// the plain Newton step, reporting the inertia, and its modified step is a
+/// descent direction of the energy that leaves the prescribed dofs where
+/// they are.
+#[test]
+fn modified_chain_step_descends_on_an_indefinite_tangent() {
+    use flexcurve::solver::chain::ChainSolve;
+    let (mut solver, st, cons, fixed, kc, r) = compressed_rod();
+    let mut chain = ChainSolve::default();
+    let mut dq = vec![0.0; r.len()];
+    let negative = chain.step(&kc, &r, None, &fixed, &mut dq).expect("the chain solve applies");
+    assert!(negative > 0, "the compressed rod's tangent must be indefinite");
+    assert_eq!(solver.negative_eigenvalues(&st, &cons), Ok(negative));
+    assert!(chain.step_modified(&kc, &r, &fixed, &mut dq), "a modified step exists");
+    assert_descends(&solver, &st, &fixed, &r, &dq);
+}
+
+/// The same compressed rod: the shifted (Levenberg-Marquardt) chain step
+/// refuses a zero shift (the tangent itself is indefinite), and with one
+/// that makes it positive definite is a descent direction that leaves the
+/// prescribed dofs where they are.
+#[test]
+fn shifted_chain_step_descends_on_an_indefinite_tangent() {
+    use flexcurve::solver::chain::ChainSolve;
+    let (solver, st, _, fixed, kc, r) = compressed_rod();
+    let mut chain = ChainSolve::default();
+    let mut dq = vec![0.0; r.len()];
+    assert!(!chain.step_shifted(&kc, &r, &fixed, 0.0, &mut dq), "no shift: the tangent itself, indefinite");
+    let mu = (-6..=0).map(|k| 10f64.powi(k)).find(|&mu| chain.step_shifted(&kc, &r, &fixed, mu, &mut dq)).expect("a shift makes it positive definite");
+    assert!(mu > 0.0);
+    assert_descends(&solver, &st, &fixed, &r, &dq);
+}
+
+/// The same compressed rod: after the chain solve has reported the
+/// tangent indefinite, its direction of negative curvature leaves the
+/// prescribed dofs where they are (the clamp exactly, the pinned end's
+/// position to round-off: the combination cancels the constraint rows) and
+/// the energy curves down along it, as its second central differences say
+/// (an independent reference), by as much as the chain tangent predicts.
+#[test]
+fn the_chain_direction_of_negative_curvature_keeps_the_constraints() {
+    use flexcurve::solver::chain::ChainSolve;
+    let (mut solver, st, _, fixed, kc, r) = compressed_rod();
+    let mut chain = ChainSolve::default();
+    let mut dq = vec![0.0; r.len()];
+    assert!(chain.step(&kc, &r, None, &fixed, &mut dq).is_some_and(|k| k > 0), "indefinite");
+    let d = chain.negative_direction(&kc).expect("a direction of negative curvature");
+    let top = d.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    assert!(top > 0.0 && top.is_finite());
+    for i in 0..d.len() {
+        if fixed[i] {
+            assert!(d[i].abs() <= 1e-10 * top, "prescribed dof {i} moves by {:e} (largest {top:e})", d[i]);
+        }
+    }
+    let d: Vec<f64> = d.iter().zip(&fixed).map(|(v, &f)| if f { 0.0 } else { v / top }).collect();
+    let q = st.as_slice();
+    let at = |t: f64| solver.strain_energy(&q.iter().zip(&d).map(|(a, b)| a + t * b).collect::<Vec<_>>());
+    let h = 1e-4;
+    let curvature = (at(h) + at(-h) - 2.0 * at(0.0)) / (h * h);
+    let mut kd = vec![0.0; d.len()];
+    solver.tangent(q).mul_vec(&d, &mut kd);
+    let predicted: f64 = d.iter().zip(&kd).map(|(a, b)| a * b).sum();
+    assert!(curvature < 0.0, "the energy must curve down along the direction: {curvature:e}");
+    assert!((curvature - predicted).abs() <= 1e-3 * predicted.abs(), "curvature {curvature:e}, the tangent's {predicted:e}");
+}
+
+/// A reviewer's case (fuzzed): a 5-vertex rod whose tangent is indefinite
+/// on the way, where the modified chain step fails and the plain
+/// elimination's count (an over-count past a modified pivot) disagrees.
+/// With the shifted chain step taken on short curves too, the solve
+/// collapsed a segment to 4e-11 and reported success with a residual of
+/// 8e4. The shifted step is for long curves only: the solve must not
+/// report success unless it is an equilibrium.
+#[test]
+fn a_short_indefinite_drag_reports_no_false_equilibrium() {
+    let pts = [(0.0, 0.0), (0.5488401762503142, 0.6172529073728891), (1.1109690963272538, 1.2224287230991076), (1.6861210762508145, 1.815241417562349), (2.274024276836646, 2.3954108044380233)];
+    let curve = Curve::new(pts.iter().map(|&(x, y)| Point::new(x, y)).collect(), false).unwrap();
+    let from = State::from_vec(vec![
+        0.0, 0.0, 3.137121688311075, -0.07909012379243507, -0.083400200231867, 3.059012400385589, -0.1238935007391524, -0.0615927010376871, 0.688024123285983, 0.8599420248527553,
+        1.0537758336808851, -0.29535090194521935, 2.295503548726595, 1.8101068273184135, -0.18421830975475667,
+    ])
+    .unwrap();
+    let mut cons = Constraints::new();
+    for (v, d, x) in [(0, Dof::X, 0.0), (0, Dof::Y, 0.0), (1, Dof::Theta, 3.059012400385589), (2, Dof::Y, -0.0615927010376871), (4, Dof::X, 2.416994055170173), (4, Dof::Y, 2.2814704254705163), (4, Dof::Theta, -0.18421830975475667)] {
+        cons.set(v, d, x);
+    }
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    if let Ok(eq) = solver.solve(step(&from, &cons)) {
+        assert!(eq.report.residual < 1e-6, "success reported with residual {}", eq.report.residual);
+        let shortest = (0..4).map(|v| (eq.state.point(v + 1) - eq.state.point(v)).norm()).fold(f64::INFINITY, f64::min);
+        assert!(shortest > 1e-3, "a segment collapsed to {shortest:e}");
+    }
+}
+
+/// A fine rod (3,001 vertices, EA = 100, EI = 1, length 100) clamped at both
+/// ends, its vertex at a third of the length lifted by 2 and moved 0.6
+/// toward the near clamp in one step, so that the near part must buckle.
+/// Its tangent stays indefinite for many iterations, the chain solve's
+/// modified step fails (the constraints' dense system is singular) and the
+/// plain elimination's inertia disagrees. The plain steps turned vertices
+/// by up to 1e200 radians before the shifted chain step existed: 3 sub-steps
+/// and 105 iterations. Now one sub-step suffices, and the equilibrium
+/// reached is stable.
+#[test]
+fn a_fine_rod_pulled_into_buckling_converges_in_one_substep() {
+    let n = 3001;
+    let h = 100.0 / (n - 1) as f64;
+    let curve = Curve::new((0..n).map(|i| Point::new(i as f64 * h, 0.0)).collect(), false).unwrap();
+    let material = Material { e: 1.0, g: 1.0, a: 100.0, i: 1.0, theory: flexcurve::model::Theory::EulerBernoulli };
+    let mut solver = Solver::new(&curve, &material, ModelKind::Nonlinear).unwrap();
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    clamp(&mut cons, &curve, n - 1);
+    let m = n / 3;
+    cons.set(m, Dof::X, curve.points()[m].x - 0.6);
+    cons.set(m, Dof::Y, 2.0);
+    let eq = solver.solve(step(&State::rest(&curve), &cons)).expect("the pull converges");
+    assert_eq!(eq.report.substeps, 1, "{:?}", eq.report);
+    assert!(eq.report.iterations < 50, "{:?}", eq.report);
+    assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "the equilibrium is stable");
+}
 
 // A twisted, dragged end that snaps: a sub-step is rejected (a jump) and
 // retried at half the size. The retry's predictor must not reuse the factor

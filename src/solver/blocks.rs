@@ -175,12 +175,12 @@ pub struct Factor {
 /// With `modify`, negative eigenvalues are replaced by their magnitude (a
 /// modified Cholesky in the spirit of Gill and Murray): the factor is then of
 /// a positive definite matrix close to the tangent, whose Newton step is a
-/// descent direction, while the count still reports the true inertia.
+/// descent direction. The count is of this block's negative eigenvalues;
+/// over a factorisation, once a pivot is modified the later Schur
+/// complements are of the modified matrix, so the total can exceed the
+/// tangent's inertia (a reviewer's 2-vertex case: 2 against 1).
+#[inline(always)]
 pub(crate) fn invert_pivot(d: &Matrix3<f64>, scale: f64, modify: bool) -> Option<(Matrix3<f64>, usize, Option<Vector3<f64>>)> {
-    // Pivot eigenvalues below this fraction of the block's largest are lost
-    // to cancellation in the Schur complements of a long chain; with
-    // `modify` they are raised to it, so the factor stays finite.
-    const FLOOR: f64 = 1e-12;
     // Fast path: positive definite by Sylvester's criterion (leading minors),
     // and well conditioned enough (det > c tr^3 implies lambda_min > c
     // lambda_max); then the inverse is the adjugate over the determinant.
@@ -189,12 +189,26 @@ pub(crate) fn invert_pivot(d: &Matrix3<f64>, scale: f64, modify: bool) -> Option
     let (co00, co01, co02) = (e * i - f * f, c * f - b * i, b * f - c * e);
     let det = a * co00 + b * co01 + c * co02;
     let tr = a + e + i;
-    let bound = if modify { 1e3 * FLOOR } else { 1e-15 };
+    let bound = if modify { 1e3 * PIVOT_FLOOR } else { 1e-15 };
     if a > 0.0 && a * e - b * b > 0.0 && det > bound * tr * tr * tr {
         let (co11, co12, co22) = (a * i - c * c, b * c - a * f, a * e - b * b);
         let inv = Matrix3::new(co00, co01, co02, co01, co11, co12, co02, co12, co22) / det;
         return Some((inv, 0, None));
     }
+    invert_pivot_slow(d, scale, modify)
+}
+
+/// Pivot eigenvalues below this fraction of the block's largest are lost to
+/// cancellation in the Schur complements of a long chain; with `modify` they
+/// are raised to it, so the factor stays finite.
+const PIVOT_FLOOR: f64 = 1e-12;
+
+/// [`invert_pivot`] past its fast path: indefinite, singular or badly
+/// conditioned blocks.
+#[cold]
+#[inline(never)]
+fn invert_pivot_slow(d: &Matrix3<f64>, scale: f64, modify: bool) -> Option<(Matrix3<f64>, usize, Option<Vector3<f64>>)> {
+    const FLOOR: f64 = PIVOT_FLOOR;
     if !modify {
         if let Some(ch) = d.cholesky() {
             return Some((ch.inverse(), 0, None));
@@ -246,7 +260,9 @@ impl Factor {
     }
 
     /// Factors `k`, replacing negative pivot eigenvalues by their magnitude
-    /// (see [`invert_pivot`]); `negative` still counts the true ones.
+    /// (see [`invert_pivot`]); `negative` counts the negative pivot
+    /// eigenvalues met, which past a modified pivot may exceed the
+    /// tangent's inertia.
     pub fn factor_modified(&mut self, k: &BlockTridiag) -> Result<(), SingularBlock> {
         self.factor_with(k, true, None)
     }

@@ -51,8 +51,9 @@ pub const MAX_ROWS: usize = 48;
 /// A closed curve's closing element couples `theta_0` with the last block.
 #[derive(Clone, Debug)]
 pub struct ChainTangent {
-    /// `diag[v]`: the block of `(theta_v, d_v)`.
-    pub diag: Vec<Matrix3<f64>>,
+    /// `diag[v]`: the block of `(theta_v, d_v)` (symmetric: its upper
+    /// triangle, a third less memory for every pass through the tangent).
+    pub diag: Vec<Sym3>,
     /// `link[v]`: the coupling of `theta_{v+1}` with the block of `v`.
     pub link: Vec<Vector3<f64>>,
     /// The coupling of `theta_0` with the block of `n - 1` (closed curves).
@@ -62,7 +63,7 @@ pub struct ChainTangent {
 impl ChainTangent {
     pub fn zeros(n: usize, closed: bool) -> Self {
         ChainTangent {
-            diag: vec![Matrix3::zeros(); n],
+            diag: vec![Sym3::zeros(); n],
             link: vec![Vector3::zeros(); n.saturating_sub(1)],
             corner: closed.then(Vector3::zeros),
         }
@@ -84,31 +85,49 @@ impl ChainTangent {
 
     /// `y = K x`.
     pub fn mul_vec(&self, x: &[f64], y: &mut [f64]) {
-        let n = self.n();
-        for v in 0..n {
-            let mut acc = self.diag[v] * v3(x, v);
-            if v + 1 < n {
-                acc += self.link[v] * x[3 * (v + 1)];
-            }
-            if v > 0 {
-                acc.x += self.link[v - 1].dot(&v3(x, v - 1));
-            }
-            if let Some(c) = &self.corner {
-                if v == n - 1 {
-                    acc += c * x[0];
-                }
-                if v == 0 {
-                    acc.x += c.dot(&v3(x, n - 1));
-                }
-            }
-            put3(y, v, acc);
+        for v in 0..self.n() {
+            put3(y, v, self.row_times(v, x));
         }
+    }
+
+    /// The rows of vertex `v` of `K x`.
+    #[inline(always)]
+    pub fn row_times(&self, v: usize, x: &[f64]) -> Vector3<f64> {
+        let n = self.n();
+        let mut acc = self.diag[v].mul(&v3(x, v));
+        if v + 1 < n {
+            acc += self.link[v] * x[3 * (v + 1)];
+        }
+        if v > 0 {
+            acc.x += self.link[v - 1].dot(&v3(x, v - 1));
+        }
+        if let Some(c) = &self.corner {
+            if v == n - 1 {
+                acc += c * x[0];
+            }
+            if v == 0 {
+                acc.x += c.dot(&v3(x, n - 1));
+            }
+        }
+        acc
     }
 
     /// Largest absolute diagonal entry (NaN entries ignored).
     pub fn max_diag(&self) -> f64 {
         let bigger = |m: f64, v: f64| if v.abs() > m { v.abs() } else { m };
-        self.diag.iter().fold(0.0, |m, d| bigger(bigger(bigger(m, d[(0, 0)]), d[(1, 1)]), d[(2, 2)]))
+        // Four running maxima, each block's three entries into its own: the
+        // largest of a set does not depend on the order it is taken in, and
+        // one chain of comparisons through 3 n entries took as long as a
+        // tenth of the factorisation.
+        let mut lanes = [0.0f64; 4];
+        let mut blocks = self.diag.chunks_exact(4);
+        for quad in &mut blocks {
+            for (m, d) in lanes.iter_mut().zip(quad) {
+                *m = bigger(bigger(bigger(*m, d[(0, 0)]), d[(1, 1)]), d[(2, 2)]);
+            }
+        }
+        let m = blocks.remainder().iter().fold(lanes[0], |m, d| bigger(bigger(bigger(m, d[(0, 0)]), d[(1, 1)]), d[(2, 2)]));
+        lanes[1..].iter().fold(m, |m, &l| bigger(m, l))
     }
 
     /// `y += s K e`, `e` the unit vector of `theta_v`: the column of a
@@ -144,7 +163,9 @@ impl ChainTangent {
     pub fn to_blocks(&self) -> BlockTridiag {
         let n = self.n();
         let mut k = BlockTridiag::zeros(n, self.corner.is_some());
-        k.diag.clone_from(&self.diag);
+        for (b, d) in k.diag.iter_mut().zip(&self.diag) {
+            *b = d.full();
+        }
         for (v, c) in self.link.iter().enumerate() {
             k.lower[v].set_row(0, &c.transpose());
         }
@@ -155,11 +176,11 @@ impl ChainTangent {
     }
 }
 
-/// `block += h[0..3][0..3]`.
+/// `block += h[0..3][0..3]` (`h` symmetric).
 #[inline]
-pub(crate) fn add_core_blocks(block: &mut Matrix3<f64>, h: &[[f64; 4]; 4]) {
+pub(crate) fn add_core_blocks(block: &mut Sym3, h: &[[f64; 4]; 4]) {
     for i in 0..3 {
-        for j in 0..3 {
+        for j in i..3 {
             block[(i, j)] += h[i][j];
         }
     }
@@ -180,12 +201,92 @@ pub enum ChainFactorError {
 /// a 3x3 product and two 3-term dot products per vertex and right-hand side.
 #[derive(Clone, Debug, Default)]
 pub struct ChainFactor {
-    /// Inverse pivot blocks `D_v^-1`.
+    /// Inverse pivot blocks `D_v^-1` (whole: an inverse from the Cholesky
+    /// fallback of [`invert_pivot`] is symmetric only to round-off, and a
+    /// reviewer's fuzzing showed its upper triangle alone changing results).
     pinv: Vec<Matrix3<f64>>,
     /// `l[v] = D_v^-1 c_v`, `c_v` the (masked) link of `theta_{v+1}`.
     l: Vec<Vector3<f64>>,
     /// Number of negative eigenvalues of the (masked) matrix.
     pub negative: usize,
+    /// The negative pivots of a factor of the tangent itself (empty after a
+    /// modified or shifted one): vertex, eigenvalue and unit eigenvector of each block's
+    /// most negative eigenvalue. `L^-T e` placed at the vertex is a
+    /// direction of curvature `lambda` of the matrix, and such directions
+    /// from different pivots are conjugate.
+    negative_pivots: Vec<(usize, f64, Vector3<f64>)>,
+}
+
+/// A symmetric 3x3 matrix as its upper triangle `[m00, m01, m02, m11, m12,
+/// m22]`: a third less memory for the chain tangent's blocks, which the
+/// assembly writes and every factorisation streams through. Indexing
+/// `(i, j)` and `(j, i)` is the same entry.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Sym3([f64; 6]);
+
+impl Sym3 {
+    pub fn zeros() -> Sym3 {
+        Sym3([0.0; 6])
+    }
+
+    /// The upper triangle of `m` (symmetric, or taken as such).
+    pub fn upper(m: &Matrix3<f64>) -> Sym3 {
+        Sym3([m[(0, 0)], m[(0, 1)], m[(0, 2)], m[(1, 1)], m[(1, 2)], m[(2, 2)]])
+    }
+
+    /// The full matrix.
+    #[inline(always)]
+    pub fn full(&self) -> Matrix3<f64> {
+        let [a, b, c, e, f, i] = self.0;
+        Matrix3::new(a, b, c, b, e, f, c, f, i)
+    }
+
+    /// `M z`, each entry summed in the order nalgebra's product of the full
+    /// matrix sums it (column by column), so the same bits.
+    #[inline(always)]
+    pub fn mul(&self, z: &Vector3<f64>) -> Vector3<f64> {
+        let [a, b, c, e, f, i] = self.0;
+        Vector3::new(a * z.x + b * z.y + c * z.z, b * z.x + e * z.y + f * z.z, c * z.x + f * z.y + i * z.z)
+    }
+
+    #[inline(always)]
+    fn slot(i: usize, j: usize) -> usize {
+        let (i, j) = if i <= j { (i, j) } else { (j, i) };
+        [[0, 1, 2], [1, 3, 4], [2, 4, 5]][i][j]
+    }
+}
+
+impl From<Matrix3<f64>> for Sym3 {
+    fn from(m: Matrix3<f64>) -> Sym3 {
+        Sym3::upper(&m)
+    }
+}
+
+impl std::ops::Index<(usize, usize)> for Sym3 {
+    type Output = f64;
+    #[inline(always)]
+    fn index(&self, (i, j): (usize, usize)) -> &f64 {
+        &self.0[Sym3::slot(i, j)]
+    }
+}
+
+impl std::ops::IndexMut<(usize, usize)> for Sym3 {
+    #[inline(always)]
+    fn index_mut(&mut self, (i, j): (usize, usize)) -> &mut f64 {
+        &mut self.0[Sym3::slot(i, j)]
+    }
+}
+
+/// Which matrix a factorisation is of: the tangent, the tangent with its
+/// negative pivot eigenvalues replaced by their magnitude, or the tangent
+/// shifted by `mu` times its diagonal's magnitude (a Levenberg-Marquardt
+/// shift, scaled per dof as the chain's rotations and chords have different
+/// units).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Pivots {
+    True,
+    Modified,
+    Shifted(f64),
 }
 
 impl ChainFactor {
@@ -194,7 +295,7 @@ impl ChainFactor {
     /// pivots' singularity test). On a closed curve `fixed[0]` (`theta_0`)
     /// must be set, else [`ChainFactorError::Cycle`].
     pub fn factor_masked(&mut self, k: &ChainTangent, fixed: &[bool], scale: f64) -> Result<(), ChainFactorError> {
-        self.factor_with(k, fixed, scale, false)
+        self.factor_with(k, fixed, scale, Pivots::True)
     }
 
     /// [`ChainFactor::factor_masked`] with negative pivot eigenvalues
@@ -202,10 +303,10 @@ impl ChainFactor {
     /// positive definite matrix near the tangent, whose step is a descent
     /// direction; `negative` counts the negative pivot eigenvalues met.
     pub fn factor_masked_modified(&mut self, k: &ChainTangent, fixed: &[bool], scale: f64) -> Result<(), ChainFactorError> {
-        self.factor_with(k, fixed, scale, true)
+        self.factor_with(k, fixed, scale, Pivots::Modified)
     }
 
-    fn factor_with(&mut self, k: &ChainTangent, fixed: &[bool], scale: f64, modify: bool) -> Result<(), ChainFactorError> {
+    fn factor_with(&mut self, k: &ChainTangent, fixed: &[bool], scale: f64, pivots: Pivots) -> Result<(), ChainFactorError> {
         let n = k.n();
         if k.corner.is_some() && !fixed[0] {
             return Err(ChainFactorError::Cycle);
@@ -213,10 +314,11 @@ impl ChainFactor {
         self.pinv.clear();
         self.l.clear();
         self.negative = 0;
+        self.negative_pivots.clear();
         let mut schur = 0.0;
         for v in 0..n {
             let f = [fixed[3 * v], fixed[3 * v + 1], fixed[3 * v + 2]];
-            let mut d = k.diag[v];
+            let mut d = k.diag[v].full();
             if f != [false; 3] {
                 for i in 0..3 {
                     for j in 0..3 {
@@ -226,9 +328,17 @@ impl ChainFactor {
                     }
                 }
             }
+            if let Pivots::Shifted(mu) = pivots {
+                for i in (0..3).filter(|&i| !f[i]) {
+                    d[(i, i)] += mu * k.diag[v][(i, i)].abs();
+                }
+            }
             d[(0, 0)] -= schur;
-            let (pinv, neg, _) = invert_pivot(&d, scale, modify).ok_or(ChainFactorError::Singular { vertex: v })?;
+            let (pinv, neg, e) = invert_pivot(&d, scale, pivots == Pivots::Modified).ok_or(ChainFactorError::Singular { vertex: v })?;
             self.negative += neg;
+            if let (Pivots::True, Some(e)) = (pivots, e) {
+                self.negative_pivots.push((v, e.dot(&(d * e)), e));
+            }
             self.pinv.push(pinv);
             if v + 1 < n {
                 let mut c = k.link[v];
@@ -250,6 +360,14 @@ impl ChainFactor {
 
     pub fn solve_in_place(&self, x: &mut [f64]) {
         self.solve_many(&mut [x]);
+    }
+
+    /// `x = L^-T y` in place (the back substitution of a solve alone).
+    fn back_substitute(&self, x: &mut [f64]) {
+        for v in (0..self.pinv.len().saturating_sub(1)).rev() {
+            let xi = v3(x, v) - self.l[v] * x[3 * (v + 1)];
+            put3(x, v, xi);
+        }
     }
 
     /// Solves `K x = b` in place for several right-hand sides at once.
@@ -358,34 +476,107 @@ impl Row {
     }
 }
 
+/// Absolute increments `dq` from chain ones `dz`, the base moved by `base`:
+/// rotations as they are, positions the base plus the chords before them.
+/// Returns how many of the entries written are not finite.
+#[inline]
+fn chain_to_absolute(dz: &[f64], base: [f64; 2], dq: &mut [f64]) -> usize {
+    let [mut x, mut y] = base;
+    let mut non_finite = 0usize;
+    for (v, out) in dq.chunks_exact_mut(3).enumerate() {
+        let t = dz[3 * v];
+        non_finite += usize::from(!x.is_finite()) + usize::from(!y.is_finite()) + usize::from(!t.is_finite());
+        out.copy_from_slice(&[x, y, t]);
+        x += dz[3 * v + 1];
+        y += dz[3 * v + 2];
+    }
+    non_finite
+}
+
+/// A fresh column for a solve from `pool` (not cleared).
+fn column(pool: &mut Vec<Vec<f64>>, n3: usize) -> Vec<f64> {
+    let mut v = pool.pop().unwrap_or_default();
+    v.resize(n3, 0.0);
+    v
+}
+
 /// Working storage of the chain solve: the factor, what was prepared with
 /// it for further right-hand sides, and vectors reused from call to call
 /// (each overwritten whole, so never cleared).
 #[derive(Clone, Debug, Default)]
 pub struct ChainSolve {
     factor: ChainFactor,
+    /// What the latest mask asks of the solve, kept while the mask stays.
+    layout: Option<Layout>,
     prepared: Option<Prepared>,
     b0: Vec<f64>,
     pool: Vec<Vec<f64>>,
 }
 
-/// Everything of one factorisation that does not depend on the right-hand
-/// side: the constraint rows, the responses `Y = K^-1 K_NR` and `Z = K^-1
-/// C_N^T`, and the dense system `T` (scaled, as its eigen-decomposition).
+/// Everything of a mask that does not depend on the tangent: the constraint
+/// rows and which chain dofs are held. A drag keeps its mask from step to
+/// step, so this is built once for all of them, not with every
+/// factorisation (its lists are passes over every dof).
 #[derive(Clone, Debug)]
-struct Prepared {
-    /// The mask it was prepared for.
+struct Layout {
+    /// The mask (absolute dofs) and the curve's closure it is of.
     fixed: Vec<bool>,
-    /// Whether its factor is of the modified (positive definite) tangent.
-    modified: bool,
+    closed: bool,
     rows: Vec<Row>,
-    /// The chain dofs the factor holds (see [`chain_mask`]), as a list.
+    /// The chain dofs the factor holds (see [`chain_mask`]), as a mask and
+    /// as a list.
+    zfixed: Vec<bool>,
     zheld: Vec<usize>,
     /// The vertices whose rotation is prescribed, in order.
     turned: Vec<usize>,
     /// The prescribed dofs (of `fixed`), in order.
     held: Vec<usize>,
     released: Option<usize>,
+}
+
+impl Layout {
+    /// The layout of `fixed` on a curve of `n = fixed.len() / 3` vertices;
+    /// `None` past [`MAX_ROWS`] constraint rows.
+    fn new(fixed: &[bool], closed: bool) -> Option<Layout> {
+        let n = fixed.len() / 3;
+        // Constraint rows: prescribed positions, and closure.
+        let mut rows: Vec<Row> = Vec::new();
+        for k in 0..n {
+            for comp in 0..2 {
+                if fixed[3 * k + comp] {
+                    rows.push(Row { comp, upto: k, base: true });
+                }
+            }
+        }
+        if closed {
+            rows.extend((0..2).map(|comp| Row { comp, upto: n, base: false }));
+        }
+        if rows.len() > MAX_ROWS {
+            return None;
+        }
+        let (zfixed, released) = chain_mask(fixed, closed);
+        Some(Layout {
+            fixed: fixed.to_vec(),
+            closed,
+            rows,
+            zheld: (0..zfixed.len()).filter(|&i| zfixed[i]).collect(),
+            zfixed,
+            turned: (0..n).filter(|&v| fixed[3 * v + 2]).collect(),
+            held: (0..fixed.len()).filter(|&i| fixed[i]).collect(),
+            released,
+        })
+    }
+}
+
+/// Everything of one factorisation that does not depend on the right-hand
+/// side: the responses `Y = K^-1 K_NR` and `Z = K^-1 C_N^T` to the rows of
+/// the [`Layout`] it was made with (the solve's current one), and the dense
+/// system `T` (scaled, as its eigen-decomposition).
+#[derive(Clone, Debug)]
+struct Prepared {
+    /// Whether its factor is of another matrix than the tangent (modified
+    /// or shifted, see [`Pivots`]).
+    modified: bool,
     /// The released rotation's column of the tangent (off its own row) and
     /// its nonzero entries.
     kcol: Vec<f64>,
@@ -408,7 +599,7 @@ impl ChainSolve {
     /// constraint rows, a singular factor or border), so that the caller
     /// falls back to the plain elimination.
     pub fn step(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64]) -> Option<usize> {
-        let negative = self.prepare(krel, fixed, false)?;
+        let negative = self.prepare(krel, fixed, Pivots::True)?;
         if negative > 0 {
             return Some(negative);
         }
@@ -422,10 +613,27 @@ impl ChainSolve {
     /// constraints either (the released rotation's part) or the solve does
     /// not apply.
     pub fn step_modified(&mut self, krel: &ChainTangent, r: &[f64], fixed: &[bool], dq: &mut [f64]) -> bool {
-        if self.prepare(krel, fixed, true) != Some(0) {
+        if self.prepare(krel, fixed, Pivots::Modified) != Some(0) {
             return false;
         }
         // no refinement: it would pull the step back toward the true tangent's
+        self.solve_prepared(krel, r, None, dq, false) == Some(0)
+    }
+
+    /// A Levenberg-Marquardt step for an indefinite tangent:
+    /// [`ChainSolve::step`] with `K + mu |diag K|` (the released rotation's
+    /// stiffness shifted alike); `false` (nothing written) unless that is
+    /// positive definite on the constraints and the solve applies. Where the
+    /// modified step fails: that one raises near-zero negative pivots to a
+    /// floor, whose huge compliance can make the constraints' dense system
+    /// singular. Its refinement, when the responses cancel, is against the
+    /// tangent itself (measured: against the shifted matrix, the
+    /// 6,000-vertex open scene took 2,122 iterations instead of 984), so the
+    /// step is a descent direction only before it; the caller checks.
+    pub fn step_shifted(&mut self, krel: &ChainTangent, r: &[f64], fixed: &[bool], mu: f64, dq: &mut [f64]) -> bool {
+        if self.prepare(krel, fixed, Pivots::Shifted(mu)) != Some(0) {
+            return false;
+        }
         self.solve_prepared(krel, r, None, dq, false) == Some(0)
     }
 
@@ -436,7 +644,8 @@ impl ChainSolve {
     /// `refine`, one step of iterative refinement against `krel` (which
     /// the factor is not of) follows whatever the cancellation.
     pub fn step_again(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64], refine: bool) -> Option<usize> {
-        if !self.prepared.as_ref().is_some_and(|p| !p.modified && p.fixed == fixed) {
+        let same_mask = self.layout.as_ref().is_some_and(|l| l.fixed == fixed);
+        if !same_mask || !self.prepared.as_ref().is_some_and(|p| !p.modified) {
             return None;
         }
         self.solve_prepared(krel, r, g, dq, refine)
@@ -447,17 +656,80 @@ impl ChainSolve {
         self.prepared = None;
     }
 
-    /// A fresh column for a solve (from the pool, not cleared).
-    fn column(&mut self, n3: usize) -> Vec<f64> {
-        let mut v = self.pool.pop().unwrap_or_default();
-        v.resize(n3, 0.0);
-        v
+    /// A direction of negative curvature of the tangent `krel` on the
+    /// constraints of the latest [`ChainSolve::step`], in absolute
+    /// coordinates: zero on every prescribed dof (positions to round-off:
+    /// they are the sums of the chords before them), a combination of the
+    /// factor's negative pivot directions `w_i = L^-T e_i` whose constraint
+    /// rows cancel. Those directions are conjugate (`w_i . K w_j = 0`), so
+    /// any combination of them has curvature `sum a_i^2 lambda_i < 0`, and
+    /// one more of them than there are rows always has a combination the
+    /// rows do not see. It leaves a saddle where the plain elimination's
+    /// direction cannot be trusted (on a long curve, its round-off makes up
+    /// negative pivots by the hundred). `None` unless the latest step's
+    /// factor is of `krel` itself and has enough negative pivots, or if
+    /// round-off spoilt the curvature.
+    pub fn negative_direction(&self, krel: &ChainTangent) -> Option<Vec<f64>> {
+        let layout = self.layout.as_ref()?;
+        let n = krel.n();
+        // (a modified or shifted factor records no negative pivots; one that
+        // failed part-way is short)
+        if self.factor.pinv.len() != n {
+            return None;
+        }
+        let rows: Vec<Row> = layout.rows.iter().copied().filter(|r| r.upto.min(n) > 0).collect();
+        let mut pivots = self.factor.negative_pivots.clone();
+        pivots.sort_by(|a, b| a.1.total_cmp(&b.1));
+        if pivots.len() <= rows.len() {
+            return None;
+        }
+        // The most negative pivots' directions, each scaled to a largest
+        // entry of one, and what the rows make of them.
+        let ws: Vec<Vec<f64>> = pivots[..rows.len() + 1]
+            .iter()
+            .map(|&(v, _, e)| {
+                let mut w = vec![0.0; 3 * n];
+                put3(&mut w, v, e);
+                self.factor.back_substitute(&mut w);
+                for &i in &layout.zheld {
+                    w[i] = 0.0;
+                }
+                let top = w.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+                w.iter_mut().for_each(|x| *x /= top);
+                w
+            })
+            .collect();
+        if ws.iter().flatten().any(|x| !x.is_finite()) {
+            return None;
+        }
+        let m = ws.len();
+        let seen: Vec<Vec<f64>> = ws.iter().map(|w| row_dots(&rows, n, w)).collect();
+        // The combination the rows do not see: the null vector of the
+        // rows' m x (m - 1) products, as the eigenvector of the smallest
+        // eigenvalue of their Gram matrix.
+        let gram = DMatrix::from_fn(m, m, |i, j| seen[i].iter().zip(&seen[j]).map(|(a, b)| a * b).sum::<f64>());
+        let eig = gram.symmetric_eigen();
+        let k = (0..m).min_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]))?;
+        let a = eig.eigenvectors.column(k);
+        let mut dz = vec![0.0; 3 * n];
+        for (w, &ai) in ws.iter().zip(a.iter()) {
+            dz.iter_mut().zip(w).for_each(|(d, x)| *d += ai * x);
+        }
+        let mut kdz = vec![0.0; 3 * n];
+        krel.mul_vec(&dz, &mut kdz);
+        let curvature: f64 = dz.iter().zip(&kdz).map(|(a, b)| a * b).sum();
+        if !(curvature < 0.0) {
+            return None;
+        }
+        // (the base does not move)
+        let mut d = vec![0.0; 3 * n];
+        (chain_to_absolute(&dz, [0.0, 0.0], &mut d) == 0).then_some(d)
     }
 
     /// Factors `K_NN` for the mask `fixed` and prepares the dense system;
     /// returns the inertia of the tangent on the free dofs (a prepared factor
     /// is kept only when it is zero).
-    fn prepare(&mut self, krel: &ChainTangent, fixed: &[bool], modify: bool) -> Option<usize> {
+    fn prepare(&mut self, krel: &ChainTangent, fixed: &[bool], pivots: Pivots) -> Option<usize> {
         let n = krel.n();
         let closed = krel.corner.is_some();
         let n3 = 3 * n;
@@ -465,24 +737,12 @@ impl ChainSolve {
             self.pool.extend(old.ycol);
             self.pool.extend(old.zcols.into_iter().flatten());
         }
-
-        // Constraint rows: prescribed positions, and closure.
-        let mut rows: Vec<Row> = Vec::new();
-        for k in 0..n {
-            for comp in 0..2 {
-                if fixed[3 * k + comp] {
-                    rows.push(Row { comp, upto: k, base: true });
-                }
-            }
+        if !self.layout.as_ref().is_some_and(|l| l.closed == closed && l.fixed == fixed) {
+            self.layout = None;
+            self.layout = Some(Layout::new(fixed, closed)?);
         }
-        if closed {
-            rows.extend((0..2).map(|comp| Row { comp, upto: n, base: false }));
-        }
-        if rows.len() > MAX_ROWS {
-            return None;
-        }
-
-        let (zfixed, released) = chain_mask(fixed, closed);
+        let layout = self.layout.as_ref().expect("a layout for the mask");
+        let (rows, zfixed, released) = (&layout.rows, &layout.zfixed, layout.released);
         // The released rotation's column of the tangent (off its own row).
         let mut kcol = Vec::new();
         let mut k_released = 0.0;
@@ -500,30 +760,24 @@ impl ChainSolve {
 
         // Factor K_NN.
         let scale = krel.max_diag().max(f64::MIN_POSITIVE);
-        if modify {
-            self.factor.factor_masked_modified(krel, &zfixed, scale).ok()?;
-        } else {
-            self.factor.factor_masked(krel, &zfixed, scale).ok()?;
+        self.factor.factor_with(krel, zfixed, scale, pivots).ok()?;
+        if let (Pivots::Shifted(mu), Some(_)) = (pivots, released) {
+            k_released += mu * k_released.abs();
         }
         // One multi-column solve: Y = K^-1 K_NR and Z = K^-1 C_N^T (a row's
         // C_N: ones on its chords' component).
         let mut cols: Vec<Vec<f64>> = Vec::new();
         if released.is_some() {
-            let mut y = self.column(n3);
+            let mut y = column(&mut self.pool, n3);
             y.copy_from_slice(&kcol);
             cols.push(y);
         }
         let zrows: Vec<usize> = (0..rows.len()).filter(|&c| rows[c].upto > 0).collect();
         for &c in &zrows {
             let (comp, upto) = (rows[c].comp, rows[c].upto.min(n));
-            let mut col = self.column(n3);
-            col.fill(0.0);
-            for v in 0..upto {
-                let i = 3 * v + 1 + comp;
-                if !zfixed[i] {
-                    col[i] = 1.0;
-                }
-            }
+            let mut col = self.pool.pop().unwrap_or_default();
+            col.clear();
+            col.extend((0..n3).map(|i| if i < 3 * upto && i % 3 == 1 + comp && !zfixed[i] { 1.0 } else { 0.0 }));
             cols.push(col);
         }
         {
@@ -596,17 +850,11 @@ impl ChainSolve {
         }
         let neg_t = eig.eigenvalues.iter().filter(|&&l| l < 0.0).count();
         // (a modified factor is positive definite: only T's part counts)
-        let neg_k = if modify { 0 } else { self.factor.negative };
+        let neg_k = if pivots == Pivots::Modified { 0 } else { self.factor.negative };
         let negative = (neg_k + neg_t).checked_sub(nc)?;
         if negative == 0 {
             self.prepared = Some(Prepared {
-                fixed: fixed.to_vec(),
-                modified: modify,
-                rows,
-                zheld: (0..zfixed.len()).filter(|&i| zfixed[i]).collect(),
-                turned: (0..n).filter(|&v| fixed[3 * v + 2]).collect(),
-                held: (0..fixed.len()).filter(|&i| fixed[i]).collect(),
-                released,
+                modified: pivots != Pivots::True,
                 kcol,
                 knz,
                 ycol,
@@ -623,11 +871,12 @@ impl ChainSolve {
     fn solve_prepared(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>, dq: &mut [f64], refine: bool) -> Option<usize> {
         let n = krel.n();
         let n3 = 3 * n;
-        let mut y0 = self.column(n3);
-        let mut rho = self.column(n3);
+        let mut y0 = column(&mut self.pool, n3);
+        let mut rho = column(&mut self.pool, n3);
         let mut b0 = std::mem::take(&mut self.b0);
-        let p = self.prepared.as_ref()?;
-        let Prepared { fixed, rows, zheld, turned, held, released, kcol, knz, ycol, zcols, nr, d, eig, .. } = p;
+        let (p, layout) = (self.prepared.as_ref()?, self.layout.as_ref()?);
+        let Layout { fixed, rows, zheld, turned, held, released, .. } = layout;
+        let Prepared { kcol, knz, ycol, zcols, nr, d, eig, .. } = p;
         let (fixed, released, nr) = (fixed.as_slice(), *released, *nr);
         let size = nr + rows.len();
         let nc = rows.len();
@@ -674,7 +923,7 @@ impl ChainSolve {
         // rotation's right-hand side `b_z`, the base's `bb` and the rows'
         // `gr`; the fixed chain dofs are zero in `dz`. Also returns how much
         // of y0 cancelled (max |y0| / max |dz|).
-        let bordered = |y0: Vec<f64>, b_z: f64, bb: [f64; 2], gr: &[f64]| -> (Vec<f64>, Vec<f64>, f64) {
+        let bordered = |y0: Vec<f64>, b_z: f64, bb: [f64; 2], gr: &[f64], mut into: Option<&mut [f64]>| -> (Vec<f64>, Vec<f64>, f64) {
             let mut rhs = DVector::<f64>::zeros(size);
             rhs[0] = bb[0];
             rhs[1] = bb[1];
@@ -703,8 +952,10 @@ impl ChainSolve {
             let bigger = |m: f64, v: &f64| if v.abs() > m { v.abs() } else { m };
             // In blocks that stay in cache: the block's largest entry of y0,
             // every column's term (in the order of `terms`, as one pass per
-            // column would add them), the block's largest entry of dz.
+            // column would add them), the block's largest entry of dz, and
+            // dz added `into` a sum if asked (a refinement's correction).
             let (mut y0_max, mut dz_max) = (0.0f64, 0.0f64);
+            let into_released = released.zip(into.as_deref()).map(|(z, sum)| sum[z]);
             for start in (0..dz.len()).step_by(512) {
                 let end = (start + 512).min(dz.len());
                 let block = &mut dz[start..end];
@@ -715,10 +966,16 @@ impl ChainSolve {
                     }
                 }
                 dz_max = block.iter().fold(dz_max, bigger);
+                if let Some(sum) = into.as_deref_mut() {
+                    sum[start..end].iter_mut().zip(block.iter()).for_each(|(a, b)| *a += b);
+                }
             }
             if let Some(z) = released {
                 dz[z] = u[2];
                 dz_max = dz_max.max(u[2].abs());
+                if let (Some(sum), Some(before)) = (into, into_released) {
+                    sum[z] = before + u[2];
+                }
             }
             (dz, u, if y0_max == 0.0 { 0.0 } else { y0_max / dz_max.max(f64::MIN_POSITIVE) })
         };
@@ -731,8 +988,8 @@ impl ChainSolve {
         // factor made at a nearby configuration toward this tangent.)
         let residual = |dz: &[f64], u: &[f64], b: &[f64], bb: [f64; 2], gr: &[f64], rho: &mut [f64]| -> ([f64; 2], Vec<f64>) {
             // rho = b - K dz + C^T l: the multipliers' forces on a chord are
-            // those of the rows that cover it, summed from the last chord.
-            krel.mul_vec(dz, rho);
+            // those of the rows that cover it, summed from the last chord
+            // (K dz taken vertex by vertex in the same pass).
             let mut order: Vec<usize> = (0..nc).collect();
             order.sort_by_key(|&c| std::cmp::Reverse(rows[c].upto.min(n)));
             let mut pending = order.into_iter().peekable();
@@ -745,9 +1002,10 @@ impl ChainSolve {
                     force[rows[c].comp] += u[nr + c];
                     pending.next();
                 }
-                rho[3 * v] = b[3 * v] - rho[3 * v];
-                rho[3 * v + 1] = b[3 * v + 1] - rho[3 * v + 1] + force[0];
-                rho[3 * v + 2] = b[3 * v + 2] - rho[3 * v + 2] + force[1];
+                let kdz = krel.row_times(v, dz);
+                rho[3 * v] = b[3 * v] - kdz.x;
+                rho[3 * v + 1] = b[3 * v + 1] - kdz.y + force[0];
+                rho[3 * v + 2] = b[3 * v + 2] - kdz.z + force[1];
             }
             let mut rb = bb;
             let dots = row_dots(rows, n, dz);
@@ -761,17 +1019,16 @@ impl ChainSolve {
             }
             (rb, rg)
         };
-        let (mut dz, mut u, cancelled) = bordered(y0, b_z, b_base, &gr);
+        let (mut dz, mut u, cancelled) = bordered(y0, b_z, b_base, &gr, None);
         for &v in turned {
             dz[3 * v] = g_at(3 * v + 2);
         }
         if refine || cancelled > 1e3 {
             let (rb, rg) = residual(&dz, &u, &b0, b_base, &gr, &mut rho);
             let rho_z = released.map_or(0.0, |z| rho[z]);
-            let (cz, cu, _) = bordered(solve(rho), rho_z, rb, &rg);
             // (every dof but the held ones, the released rotation included)
             let kept: Vec<f64> = zheld.iter().map(|&i| dz[i]).collect();
-            dz.iter_mut().zip(&cz).for_each(|(a, b)| *a += b);
+            let (cz, cu, _) = bordered(solve(rho), rho_z, rb, &rg, Some(&mut dz));
             for (&i, &v) in zheld.iter().zip(&kept) {
                 if Some(i) != released {
                     dz[i] = v;
@@ -782,16 +1039,15 @@ impl ChainSolve {
         }
         // Positions are the base plus the chords before them; prescribed
         // values exactly as given.
-        let (mut x, mut y) = (u[0], u[1]);
-        for (v, out) in dq.chunks_exact_mut(3).enumerate() {
-            out.copy_from_slice(&[x, y, dz[3 * v]]);
-            x += dz[3 * v + 1];
-            y += dz[3 * v + 2];
-        }
+        // (counting the non-finite entries written, and those the
+        // prescribed values replace)
+        let mut non_finite = chain_to_absolute(&dz, [u[0], u[1]], dq);
         for &i in held {
-            dq[i] = g_at(i);
+            let g = g_at(i);
+            non_finite = non_finite - usize::from(!dq[i].is_finite()) + usize::from(!g.is_finite());
+            dq[i] = g;
         }
-        let finite = dq.iter().all(|v| v.is_finite());
+        let finite = non_finite == 0;
         // The vectors go back for the next call.
         self.b0 = b0;
         self.pool.push(dz);
@@ -802,7 +1058,85 @@ impl ChainSolve {
 
 #[cfg(test)]
 mod tests {
-    use super::{Row, row_dots};
+    use super::{ChainTangent, Row, Sym3, row_dots};
+
+    /// A symmetric block's entries: `(i, j)` and `(j, i)` are one entry, a
+    /// write shows in both, and the full matrix round-trips.
+    #[test]
+    fn symmetric_blocks_index_one_entry_both_ways() {
+        let mut b = Sym3::zeros();
+        let mut value = 1.0;
+        for i in 0..3 {
+            for j in i..3 {
+                b[(i, j)] = value;
+                value += 1.0;
+            }
+        }
+        let m = b.full();
+        for i in 0..3 {
+            for j in 0..3 {
+                assert_eq!(b[(i, j)], b[(j, i)]);
+                assert_eq!(m[(i, j)], b[(i, j)]);
+            }
+        }
+        assert_eq!(m, m.transpose());
+        assert_eq!(Sym3::upper(&m), b);
+        // six distinct entries: every slot written once
+        let mut seen: Vec<f64> = (0..3).flat_map(|i| (i..3).map(move |j| (i, j))).map(|(i, j)| b[(i, j)]).collect();
+        seen.dedup();
+        assert_eq!(seen, vec![1.0, 2.0, 3.0, 4.0, 5.0, 6.0]);
+    }
+
+    /// The product with a symmetric matrix's upper triangle against
+    /// nalgebra's product with the full matrix, bit for bit, on random
+    /// entries of mixed magnitudes and signs, zeros of both signs included.
+    #[test]
+    fn symmetric_products_match_the_full_ones_bit_for_bit() {
+        let mut s = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            let x = (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            match s % 11 {
+                0 => 0.0,
+                1 => -0.0,
+                _ => x * 10f64.powi((s % 9) as i32 - 4),
+            }
+        };
+        for _ in 0..20000 {
+            let u: [f64; 6] = std::array::from_fn(|_| next());
+            let m = nalgebra::Matrix3::new(u[0], u[1], u[2], u[1], u[3], u[4], u[2], u[4], u[5]);
+            let z = nalgebra::Vector3::new(next(), next(), next());
+            let (full, sym) = (m * z, Sym3::upper(&m).mul(&z));
+            for k in 0..3 {
+                assert_eq!(full[k].to_bits(), sym[k].to_bits(), "{m} times {z}");
+            }
+        }
+    }
+
+    /// The four-lane largest diagonal entry against one pass over every
+    /// entry, on every length up to 11 (each remainder of the lanes), with
+    /// NaN, infinite and negative entries placed on each lane in turn.
+    #[test]
+    fn max_diag_is_the_largest_finite_or_infinite_magnitude_on_the_diagonal() {
+        let specials = [f64::NAN, -7.5, f64::INFINITY, -0.0, 1e300];
+        for n in 1..12 {
+            for (k, &special) in specials.iter().enumerate() {
+                for at in 0..3 * n {
+                    let mut t = ChainTangent::zeros(n, false);
+                    for (v, d) in t.diag.iter_mut().enumerate() {
+                        for j in 0..3 {
+                            d[(j, j)] = ((v * 3 + j) * 37 % 11) as f64 - 5.0 + k as f64 * 0.25;
+                        }
+                    }
+                    t.diag[at / 3][(at % 3, at % 3)] = special;
+                    let direct = t.diag.iter().flat_map(|d| [d[(0, 0)], d[(1, 1)], d[(2, 2)]]).filter(|v| !v.is_nan()).fold(0.0, |m: f64, v| m.max(v.abs()));
+                    assert_eq!(t.max_diag().to_bits(), direct.to_bits(), "n {n}, {special} at {at}");
+                }
+            }
+        }
+    }
 
     /// The one-pass products against each row's sum written out, for row
     /// ends at every remainder modulo the four partial sums and past the end.

@@ -63,7 +63,10 @@ pub struct SolverOptions {
     /// Largest prescribed displacement in one sub-step, as a fraction of the
     /// curve's rest length.
     pub max_move_step: f64,
-    /// Directions of negative curvature followed at most, per solve.
+    /// Directions of negative curvature followed at most, per Newton solve
+    /// (a sub-step): this many on the way, and as many again from points of
+    /// zero residual (saddles). With 0 a saddle is accepted as an
+    /// equilibrium.
     pub max_escapes: usize,
     /// Whether a sub-step's predictor reuses the factor of the Newton
     /// iteration that led to its start (saving a factorisation per drag
@@ -220,6 +223,31 @@ pub struct Solver {
     /// them, and the next such stretch's length (see [`Solver::substep`]).
     refine_stretch: (u32, u32),
     floors: FloorCache,
+    /// The latest Newton iteration's residual, left in `buffers.r`.
+    residual_memo: Option<ResidualMemo>,
+    /// Whether a solve may take [`Solver::residual_memo`] instead of
+    /// recomputing it (off only to test that it changes nothing).
+    reuse_residual: bool,
+    /// Where [`Solver::shifted_chain_step`] starts its search for a shift
+    /// (reset to [`SHIFT_EXPONENT_START`] by every solve), and whether the
+    /// latest Newton step was one of its.
+    shift_exponent: (i32, bool),
+}
+
+/// A residual without loads that [`Solver::newton_in`] wrote into
+/// `buffers.r`, at the assembly counted `assembly`, for the mask `fixed`.
+/// When a Newton solve has converged, the solve's report takes the residual
+/// again at the same configuration, and so does the next drag step's
+/// predictor: with the same mask and no loads, they are the same values.
+/// Only [`Solver::substep`] and [`Solver::newton_within`] write
+/// `buffers.r`, and every assembly counts, so a matching count after
+/// [`Solver::assemble_cached`] means the memo is of this configuration.
+#[derive(Clone, Debug)]
+struct ResidualMemo {
+    assembly: u64,
+    fixed: Vec<bool>,
+    max_abs: f64,
+    potential: f64,
 }
 
 /// Round-off floors of vertices at the latest assembly's configuration
@@ -264,6 +292,8 @@ struct Residual {
     /// Within the tolerance or the cheap part of its floor everywhere (no
     /// dof needed its full round-off floor).
     cheap: bool,
+    /// Whether every load was `+0.0`.
+    unloaded: bool,
 }
 
 impl Solver {
@@ -312,6 +342,9 @@ impl Solver {
             newton_iterations: 0,
             newton_cheap: false,
             refine_stretch: (0, 4),
+            residual_memo: None,
+            reuse_residual: true,
+            shift_exponent: (SHIFT_EXPONENT_START, false),
             floors: FloorCache::default(),
         })
     }
@@ -574,23 +607,11 @@ impl Solver {
     fn residual(&mut self, energy: f64, q: &[f64], f: &[f64], fixed: &[bool], r: &mut [f64]) -> Residual {
         let tol = self.options.tolerance;
         let cheap_floor = 8.0 * self.force_floor();
-        // One pass without branches: residual, its largest entry, the work
-        // of the loads and the largest excess over the tolerance (fixed dofs
-        // have none).
-        let (mut max_abs, mut work, mut excess) = (0.0f64, 0.0, f64::NEG_INFINITY);
-        let dofs = r.iter_mut().zip(fixed).zip(self.grad.iter().zip(&self.gabs)).zip(f.iter().zip(q));
-        for (((ri, &fx), (&g, &gabs)), (&fi, &qi)) in dofs {
-            work += qi * fi;
-            *ri = if fx { 0.0 } else { g - fi };
-            let a = ri.abs();
-            max_abs = if a > max_abs { a } else { max_abs };
-            let over = a - tol * (gabs + fi.abs());
-            excess = if over > excess { over } else { excess };
-        }
+        let (max_abs, work, excess, unloaded) = residual_pass(r, fixed, &self.grad, &self.gabs, f, q, tol);
         let potential = energy - work;
         // Within the tolerance or its floor's cheap part everywhere: done.
         if excess <= cheap_floor {
-            return Residual { potential, max_abs, converged: true, near: true, cheap: true };
+            return Residual { potential, max_abs, converged: true, near: true, cheap: true, unloaded };
         }
         // Else the dofs past the cheap floor against the full one (which
         // reads the tangent at their vertex).
@@ -617,7 +638,26 @@ impl Solver {
                 }
             }
         }
-        Residual { potential, max_abs, converged, near, cheap: false }
+        Residual { potential, max_abs, converged, near, cheap: false, unloaded }
+    }
+
+    /// Keeps `res`, just written into `buffers.r` at the latest assembly for
+    /// the mask `fixed`, as [`Solver::residual_memo`] (if it had no loads).
+    fn remember_residual(&mut self, res: &Residual, fixed: &[bool]) {
+        let mut memo = self.residual_memo.take().unwrap_or(ResidualMemo { assembly: 0, fixed: Vec::new(), max_abs: 0.0, potential: 0.0 });
+        if res.unloaded && self.reuse_residual {
+            memo.assembly = self.floors.assembly;
+            memo.fixed.clear();
+            memo.fixed.extend_from_slice(fixed);
+            (memo.max_abs, memo.potential) = (res.max_abs, res.potential);
+            self.residual_memo = Some(memo);
+        }
+    }
+
+    /// Whether `memo` is the residual at the latest assembly for the mask
+    /// `fixed` and the loads `f` (none).
+    fn remembered(&self, memo: Option<&ResidualMemo>, fixed: &[bool], f: &[f64]) -> bool {
+        memo.is_some_and(|m| self.reuse_residual && m.assembly == self.floors.assembly && m.fixed == fixed && unloaded(f))
     }
 
     /// The force on the dofs of vertex `v` that rounding causes, below
@@ -731,6 +771,9 @@ impl Solver {
         step.from.check_fits_count(n)?;
         step.constraints.validate(n)?;
         load_vector_into(n, step.from_loads, f0)?;
+        // (each solve searches its shifts afresh: its result depends on its
+        // own start, not on earlier solves)
+        self.shift_exponent = (SHIFT_EXPONENT_START, false);
         load_vector_into(n, step.loads, f1)?;
         let (f0, f1) = (f0.as_slice(), f1.as_slice());
 
@@ -784,12 +827,18 @@ impl Solver {
 
         // Final residual over every dof the user left free.
         let energy = self.assemble_cached(q);
-        let mut r = self.pooled();
-        r.resize(3 * n, 0.0);
-        let res = self.residual(energy, q, f1, &user_fixed, &mut r);
-        self.pool.push(r);
-        report.residual = res.max_abs;
-        report.energy = res.potential - f1.iter().zip(&self.rest_q).map(|(a, b)| a * b).sum::<f64>();
+        let (max_abs, potential) = match &self.residual_memo {
+            Some(m) if self.remembered(Some(m), &user_fixed, f1) => (m.max_abs, m.potential),
+            _ => {
+                let mut r = self.pooled();
+                r.resize(3 * n, 0.0);
+                let res = self.residual(energy, q, f1, &user_fixed, &mut r);
+                self.pool.push(r);
+                (res.max_abs, res.potential)
+            }
+        };
+        report.residual = max_abs;
+        report.energy = potential - f1.iter().zip(&self.rest_q).map(|(a, b)| a * b).sum::<f64>();
         report.converged = true;
         // Absolute unknowns; prescribed and held ones exactly as given.
         let mut abs: Vec<f64> = q.iter().zip(&self.rest_q).map(|(a, b)| a + b).collect();
@@ -1028,9 +1077,14 @@ impl Solver {
     ) -> Result<bool, SolveError> {
         let n3 = q.len();
         // Predictor: K_ff dq_f = -(r_f + K_fc dq_c) at the previous equilibrium.
+        let memo = self.residual_memo.take();
         let energy = self.assemble_cached(q);
         let Buffers { mut r, step: mut rhs, trial: mut dc, mut work } = std::mem::take(&mut self.buffers).sized(n3);
-        self.residual(energy, q, f, fixed, &mut r);
+        // (the residual the Newton solve that led to `q` ended on, if it was
+        // of this configuration and mask without loads, is in `r` already)
+        if !self.remembered(memo.as_ref(), fixed, f) {
+            self.residual(energy, q, f, fixed, &mut r);
+        }
         for i in 0..n3 {
             dc[i] = if fixed[i] { trial[i] - q[i] } else { 0.0 };
         }
@@ -1209,21 +1263,32 @@ impl Solver {
         let n3 = q.len();
         let Buffers { r, step, trial, work } = buffers;
         let (mut r, mut step, trial, mut work) = (r.as_mut_slice(), step.as_mut_slice(), trial.as_mut_slice(), work.as_mut_slice());
-        // Whether the inertia at the latest factorisation is known, and a
-        // direction of negative curvature if it was indefinite.
+        // Whether the inertia at the latest factorisation is known.
         // The inertia of the equilibrium a solve starts from says nothing
         // about the one it ends on (a straight rod pushed toward its clamp is
         // a saddle reached by a perfectly stable linear predictor), so
         // convergence is accepted only on the inertia of a factorisation made
         // here, at the last iterate (one Newton step from the point).
         let mut inertia_known = false;
-        let mut negative_dir: Option<Vec<f64>> = None;
+        // Whether that factorisation found the tangent indefinite on the
+        // constraints (the chain solve's inertia where it applies): a point
+        // of zero residual is then a saddle, whatever direction is known
+        // (a known direction implies it).
+        let mut saddle = false;
         let mut escapes_here = 0;
+        // Escapes from a point of zero residual, counted apart (escapes on
+        // the way must not use up the ones that leave a saddle); each that
+        // goes down lengthens the budget, as the stable equilibrium beyond
+        // may be far (a long rod's buckled shape from its straight one).
+        let mut escapes_at_rest = 0;
+        let mut limit = budget;
+        let mut done = 0;
         // Strain energy when the assembly (forces, tangent) is already at `q`.
         let mut assembled: Option<f64> = None;
         let mut best = f64::INFINITY;
         let mut stalled = 0;
-        for _ in 0..budget {
+        while done < limit {
+            done += 1;
             if self.cancelled() {
                 return Err(SolveError::Cancelled);
             }
@@ -1232,6 +1297,7 @@ impl Solver {
                 None => self.assemble(q, true),
             };
             let res = self.residual(energy, q, f, fixed, &mut r);
+            self.remember_residual(&res, fixed);
             if !res.potential.is_finite() {
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
             }
@@ -1243,15 +1309,19 @@ impl Solver {
             } else {
                 stalled += 1;
             }
-            if stalled >= 3 && res.near && inertia_known && negative_dir.is_none() {
+            let at_rest = res.converged || (stalled >= 3 && res.near);
+            if stalled >= 3 && res.near && inertia_known && !saddle {
                 return Ok(());
             }
-            if res.converged && inertia_known && negative_dir.is_none() {
+            if res.converged && inertia_known && !saddle {
                 self.newton_cheap = res.cheap;
                 return Ok(());
             }
             report.iterations += 1;
-            negative_dir = None;
+            // A direction of negative curvature, if this iterate's tangent is
+            // indefinite and one is found.
+            let mut negative_dir: Option<Vec<f64>> = None;
+            self.shift_exponent.1 = false;
             // The accurate solve when the constrained tangent is positive
             // definite; else the plain elimination with modified pivots,
             // which also gives directions of negative curvature.
@@ -1261,29 +1331,52 @@ impl Solver {
                 // (the chain solve's factor, if any, is of an earlier iterate)
                 self.chain.forget();
             }
+            // Whether the plain elimination's inertia agrees with the chain
+            // solve's (on a long curve its round-off can make up negative
+            // pivots by the hundred; its directions and steps lead nowhere).
+            let mut plain_agrees = true;
             let ok = chained || {
                 let ok = self.factor_eliminated(fixed, true).is_ok();
+                plain_agrees = ok && chain_negative.is_none_or(|k| k == self.factor.negative);
                 // Its direction of negative curvature; away from equilibrium
-                // only if its inertia agrees with the chain solve's (on a long
-                // curve its round-off can make up negative pivots by the
-                // hundred, and their directions lead nowhere).
-                let trusted = res.converged || chain_negative.is_none_or(|k| k == self.factor.negative);
+                // only if it agrees.
+                let trusted = at_rest || plain_agrees;
                 if ok && !self.factor.is_positive_definite() && trusted {
                     negative_dir = self.factor.negative_direction();
                 }
                 ok
             };
             inertia_known = ok;
-            if res.converged {
+            saddle = match chain_negative {
+                Some(k) => k > 0,
+                None => ok && !self.factor.is_positive_definite(),
+            };
+            // At a saddle whose inertia the plain elimination gets wrong (a
+            // long straight rod pushed along its axis, say: it stayed
+            // straight, compressed like a spring), the chain solve's own
+            // direction of negative curvature (its factor is still that of
+            // this iterate's tangent).
+            if at_rest && saddle && !plain_agrees {
+                if let Some(d) = self.chain.negative_direction(&self.krel) {
+                    negative_dir = Some(d);
+                }
+            }
+            if at_rest {
                 if let Some(d) = negative_dir.take() {
-                    if escapes_here < self.options.max_escapes {
-                        escapes_here += 1;
+                    if escapes_at_rest < self.options.max_escapes {
+                        escapes_at_rest += 1;
                         if self.escape(q, &d, fixed, f, res.potential) {
                             report.escapes += 1;
+                            limit = (limit + self.options.max_iterations).min(budget + 10 * self.options.max_iterations);
                             continue;
                         }
                     }
                 }
+                // A saddle is kept only where no way down was found: no
+                // direction of negative curvature (the chain solve's needs
+                // more negative pivots than constraint rows), an escape
+                // that finds no lower energy, or `max_escapes` used up (0:
+                // never leave a saddle).
                 return Ok(());
             }
             // Indefinite away from equilibrium: first try to go down along
@@ -1292,7 +1385,6 @@ impl Solver {
                 if escapes_here < self.options.max_escapes && self.escape(q, d, fixed, f, res.potential) {
                     escapes_here += 1;
                     report.escapes += 1;
-                    negative_dir = None;
                     inertia_known = false;
                     continue;
                 }
@@ -1301,8 +1393,15 @@ impl Solver {
             // Indefinite, as the chain solve's accurate inertia says: its
             // modified step (descent, and accurate on long curves, where the
             // plain factorisation's is not) rather than the plain one's.
+            // The shifted step only on long curves: on short ones the plain
+            // elimination is accurate (its modified count can still exceed
+            // the chain solve's inertia, which made the shifted step fire on
+            // curves of 5-60 vertices and end worse there, found by review).
+            let indefinite = chain_negative.is_some_and(|k| k > 0);
+            let long = self.n >= LONG_CURVE;
             let chained = chained
-                || (chain_negative.is_some_and(|k| k > 0) && self.chain.step_modified(&self.krel, &r, fixed, &mut step));
+                || (indefinite && self.chain.step_modified(&self.krel, &r, fixed, &mut step))
+                || (indefinite && long && !plain_agrees && self.shifted_chain_step(&r, fixed, &mut step));
             if !ok && !chained {
                 // Singular pivots: shift the diagonal until it factors.
                 let scale = self.k.max_diag().max(f64::MIN_POSITIVE);
@@ -1404,11 +1503,38 @@ impl Solver {
                 }
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
             }
+            if let (k, true) = self.shift_exponent {
+                self.shift_exponent = (if alpha == 1.0 { (k - 1).max(-8) } else { (k + 1).min(0) }, false);
+            }
             q.copy_from_slice(&trial);
         }
         let energy = self.assemble(q, false);
         let res = self.residual(energy, q, f, fixed, &mut r);
         Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs })
+    }
+
+    /// A Levenberg-Marquardt step from the chain solve
+    /// ([`chain::ChainSolve::step_shifted`]): the smallest shift of `10^k`
+    /// times the diagonal, `k` from [`Solver::shift_exponent`] up to 0, that
+    /// makes the tangent positive definite on the constraints; `false` if
+    /// none does. Taken where the chain solve's modified step failed and the
+    /// plain elimination is not to be trusted either: on a long rod pulled
+    /// so that part of it buckles, the plain steps turned vertices by 1e200
+    /// radians (cut to half a radian, they made no progress for dozens of
+    /// iterations). The exponent found is where the next such step starts:
+    /// one lower after a full step, one higher after a shortened one.
+    fn shifted_chain_step(&mut self, r: &[f64], fixed: &[bool], step: &mut [f64]) -> bool {
+        let from = self.shift_exponent.0;
+        // (a shift whose step does not descend, as its refinement toward the
+        // tangent itself can make it, counts as too small)
+        let descends = |step: &[f64]| r.iter().zip(step.iter()).map(|(a, b)| a * b).sum::<f64>() < 0.0;
+        match (from..=0).find(|&k| self.chain.step_shifted(&self.krel, r, fixed, 10f64.powi(k), step) && descends(step)) {
+            Some(k) => {
+                self.shift_exponent = (k, true);
+                true
+            }
+            None => false,
+        }
     }
 
     /// Leaves a saddle along the direction of negative curvature `d`; returns
@@ -1424,8 +1550,13 @@ impl Solver {
         }
         d.iter_mut().for_each(|v| *v *= 0.05 / size);
         let mut trial = q.to_vec();
-        let mut tau = 1.0;
-        for _ in 0..12 {
+        // Growing steps first; then, as the energy is sure to go down close
+        // enough to the saddle along negative curvature, shrinking ones (a
+        // direction that bends the rod within its segments, whose length
+        // the nonlinear model keeps, stiffens within a hundredth of a
+        // segment).
+        let taus = (0..12).map(|k| 2f64.powi(k)).chain((1..=24).map(|k| 0.5f64.powi(k)));
+        for tau in taus {
             let mut best: Option<(f64, f64)> = None;
             for sign in [1.0, -1.0] {
                 for i in 0..q.len() {
@@ -1442,7 +1573,6 @@ impl Solver {
                 }
                 return true;
             }
-            tau *= 2.0;
         }
         false
     }
@@ -1604,10 +1734,81 @@ impl Solver {
     }
 }
 
+/// The residual's one pass without branches: `r = grad - f` on free dofs
+/// (zero on fixed ones), its largest entry, the work of the loads `q . f`
+/// and the largest excess of `|r|` over the tolerance `tol (|grad| + |f|)`,
+/// `gabs` holding the gradient's magnitudes (fixed dofs have none); and
+/// whether every load was `+0.0`.
+fn residual_pass(r: &mut [f64], fixed: &[bool], grad: &[f64], gabs: &[f64], f: &[f64], q: &[f64], tol: f64) -> (f64, f64, f64, bool) {
+    // One pass without branches: residual, its largest entry, the work
+    // of the loads and the largest excess over the tolerance (fixed dofs
+    // have none).
+    let (mut max_abs, mut work, mut excess) = (0.0f64, 0.0, f64::NEG_INFINITY);
+    let unloaded = unloaded(f);
+    if unloaded {
+        // No loads (a drag, say): the same pass without reading the loads
+        // and the unknowns (a third less memory traffic), with the same
+        // values: `g - 0.0` is `g`, and the work is `+0.0` for finite
+        // unknowns (non-finite ones make the energy non-finite anyway).
+        // Four lanes of maxima, so that their comparisons overlap: the
+        // largest of a set does not depend on the order (NaN never wins,
+        // and neither `|r|` nor `|r| - tol |g|` is ever `-0.0`).
+        let (mut lane_abs, mut lane_excess) = ([0.0f64; 4], [f64::NEG_INFINITY; 4]);
+        let quads = r.len() / 4 * 4;
+        let (gq, aq) = (&grad[..quads], &gabs[..quads]);
+        for ((rs, fx), (gs, ga)) in r[..quads].chunks_exact_mut(4).zip(fixed[..quads].chunks_exact(4)).zip(gq.chunks_exact(4).zip(aq.chunks_exact(4))) {
+            for k in 0..4 {
+                rs[k] = if fx[k] { 0.0 } else { gs[k] };
+                let a = rs[k].abs();
+                lane_abs[k] = if a > lane_abs[k] { a } else { lane_abs[k] };
+                let over = a - tol * ga[k];
+                lane_excess[k] = if over > lane_excess[k] { over } else { lane_excess[k] };
+            }
+        }
+        for i in quads..r.len() {
+            r[i] = if fixed[i] { 0.0 } else { grad[i] };
+            let a = r[i].abs();
+            max_abs = if a > max_abs { a } else { max_abs };
+            let over = a - tol * gabs[i];
+            excess = if over > excess { over } else { excess };
+        }
+        for k in 0..4 {
+            max_abs = if lane_abs[k] > max_abs { lane_abs[k] } else { max_abs };
+            excess = if lane_excess[k] > excess { lane_excess[k] } else { excess };
+        }
+    } else {
+        let dofs = r.iter_mut().zip(fixed).zip(grad.iter().zip(gabs)).zip(f.iter().zip(q));
+        for (((ri, &fx), (&g, &gabs)), (&fi, &qi)) in dofs {
+            work += qi * fi;
+            *ri = if fx { 0.0 } else { g - fi };
+            let a = ri.abs();
+            max_abs = if a > max_abs { a } else { max_abs };
+            let over = a - tol * (gabs + fi.abs());
+            excess = if over > excess { over } else { excess };
+        }
+    }
+    (max_abs, work, excess, unloaded)
+}
+
+/// Whether every load of `f` is `+0.0`.
+fn unloaded(f: &[f64]) -> bool {
+    f.iter().all(|fi| fi.to_bits() == 0)
+}
+
 /// The loads `f0 + l (f1 - f0)` at load factor `l`.
 fn interpolate(f0: &[f64], f1: &[f64], l: f64) -> Vec<f64> {
     f0.iter().zip(f1).map(|(a, b)| a + l * (b - a)).collect()
 }
+
+/// Vertices from which Newton takes a shifted chain step where the modified
+/// one fails and the plain elimination disagrees ([`Solver::shifted_chain_step`]):
+/// on the fine rod's pull, the plain steps failed from about 1,000 vertices
+/// (1,001: 99 iterations and 3 sub-steps against 16 and 1; 501: 36 against 31).
+const LONG_CURVE: usize = 1000;
+
+/// The smallest shift a solve's first shifted step tries: `10^-6` times the
+/// diagonal.
+const SHIFT_EXPONENT_START: i32 = -6;
 
 /// Curves with at least this many open elements are assembled on two threads.
 const PARALLEL_ELEMENTS: usize = 4096;
@@ -1637,7 +1838,7 @@ fn assemble_run(
     elements: &[ElementRest],
     rest_local: &[[f64; 6]],
     first: usize,
-    cdiag: &mut [nalgebra::Matrix3<f64>],
+    cdiag: &mut [chain::Sym3],
     link: &mut [nalgebra::Vector3<f64>],
     grad: &mut [f64],
     gabs: &mut [f64],
@@ -1678,7 +1879,7 @@ fn assemble_run(
             // (carried), each a sum from zero as an accumulation into a
             // cleared tangent makes it.
             let h = &ev.hess;
-            let mut block = nalgebra::Matrix3::from_fn(|i, j| 0.0 + h[i][j]);
+            let mut block = chain::Sym3::upper(&nalgebra::Matrix3::from_fn(|i, j| 0.0 + h[i][j]));
             block[(0, 0)] = carry + h[0][0];
             cdiag[la] = block;
             if la < link.len() {
@@ -1702,7 +1903,7 @@ fn assemble_run(
         }
         if ctx.hessian {
             for b in &mut cdiag[past..] {
-                *b = nalgebra::Matrix3::zeros();
+                *b = chain::Sym3::zeros();
             }
             cdiag[past][(0, 0)] = carry;
             let from = past.min(link.len());
@@ -1748,7 +1949,7 @@ fn same_bits(a: &[f64], b: &[f64]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::Point;
+    use crate::model::{Dof, Point};
 
     /// A small deterministic generator of numbers in `[-1, 1)`.
     fn noise(seed: u64) -> impl FnMut() -> f64 {
@@ -1758,6 +1959,116 @@ mod tests {
             s ^= s >> 7;
             s ^= s << 17;
             (s >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+
+    /// The residual pass without loads (four lanes, no loads read) against
+    /// the pass with them, given the same all-zero loads: the same residual,
+    /// largest entry, work and excess, bit for bit, on every length up to 13
+    /// and a long one, with fixed dofs and NaN, infinite and zero gradients
+    /// on every lane.
+    #[test]
+    fn the_unloaded_residual_pass_matches_the_loaded_one_bit_for_bit() {
+        let mut rnd = noise(11);
+        for len in (0..14).chain([1001]) {
+            for special in [None, Some(f64::NAN), Some(f64::INFINITY), Some(-0.0), Some(1e3)] {
+                let at = (rnd().abs() * len as f64) as usize;
+                let mut grad: Vec<f64> = (0..len).map(|_| rnd() * 10f64.powi((rnd() * 6.0) as i32)).collect();
+                if let (Some(v), true) = (special, at < len) {
+                    grad[at] = v;
+                }
+                let gabs: Vec<f64> = grad.iter().map(|g| g.abs() * (1.0 + rnd().abs())).collect();
+                let fixed: Vec<bool> = (0..len).map(|_| rnd() > 0.6).collect();
+                let q: Vec<f64> = (0..len).map(|_| rnd()).collect();
+                let zero = vec![0.0; len];
+                let (mut r, mut r_ref) = (vec![7.0; len], vec![7.0; len]);
+                let got = residual_pass(&mut r, &fixed, &grad, &gabs, &zero, &q, 1e-3);
+                assert!(got.3, "zero loads are no loads");
+                // the loaded pass, made to run on the same zero loads
+                let (mut max_abs, mut work, mut excess) = (0.0f64, 0.0, f64::NEG_INFINITY);
+                for i in 0..len {
+                    work += q[i] * zero[i];
+                    r_ref[i] = if fixed[i] { 0.0 } else { grad[i] - zero[i] };
+                    let a = r_ref[i].abs();
+                    max_abs = if a > max_abs { a } else { max_abs };
+                    let over = a - 1e-3 * (gabs[i] + zero[i].abs());
+                    excess = if over > excess { over } else { excess };
+                }
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&r), bits(&r_ref), "residual, length {len}, {special:?} at {at}");
+                assert_eq!([got.0, got.1, got.2].map(f64::to_bits), [max_abs, work, excess].map(f64::to_bits), "length {len}, {special:?} at {at}");
+            }
+        }
+    }
+
+    /// A sequence of solves with the remembered residual taken and without:
+    /// the same equilibria and reports, bit for bit. The sequence changes
+    /// what the memo is keyed on between solves: drags without loads, a load
+    /// put on and taken off, a pin added and released (the mask), forces
+    /// queried at another configuration, and a solve that fails (its last
+    /// iterate is not the state the next solve starts from), on an open and
+    /// a closed curve.
+    #[test]
+    fn the_remembered_residual_changes_no_solve() {
+        for closed in [false, true] {
+            let n = 40;
+            let pts: Vec<Point> = (0..n)
+                .map(|i| {
+                    let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                    if closed { Point::new(6.0 * a.cos(), 6.0 * a.sin()) } else { Point::new(i as f64, 0.1 * (i as f64 * 0.3).sin()) }
+                })
+                .collect();
+            let curve = Curve::new(pts, closed).unwrap();
+            let run = |reuse: bool| -> Vec<(Vec<u64>, usize, u64, u64)> {
+                let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+                solver.reuse_residual = reuse;
+                let mut cons = Constraints::new();
+                let p0 = curve.points()[0];
+                cons.set(0, Dof::X, p0.x);
+                cons.set(0, Dof::Y, p0.y);
+                cons.set(0, Dof::Theta, 0.0);
+                let v = if closed { n / 2 } else { n - 1 };
+                let mut state = State::rest(&curve);
+                let mut out = Vec::new();
+                let load = [Load { vertex: n / 3, force: nalgebra::Vector2::new(0.0, -0.02), moment: 0.01 }];
+                for k in 0..14 {
+                    let p = state.point(v);
+                    cons.set(v, Dof::X, p.x + 0.3);
+                    cons.set(v, Dof::Y, p.y + 0.4);
+                    match k {
+                        4 => cons.set(n / 4, Dof::Y, state.point(n / 4).y),
+                        7 => {
+                            cons.remove(n / 4, Dof::Y);
+                        }
+                        9 => {
+                            let q: Vec<f64> = state.as_slice().iter().map(|x| 1.01 * x).collect();
+                            let _ = solver.internal_forces(&q);
+                        }
+                        _ => {}
+                    }
+                    let loads: &[Load] = if (5..8).contains(&k) { &load } else { &[] };
+                    let from_loads: &[Load] = if [6, 7, 8, 10].contains(&k) { &load } else { &[] };
+                    // (one sub-step of two iterations for a long pull: it fails)
+                    let defaults = SolverOptions::default();
+                    (solver.options.max_iterations, solver.options.max_substeps) = if k == 11 { (2, 1) } else { (defaults.max_iterations, defaults.max_substeps) };
+                    if k == 11 {
+                        cons.set(v, Dof::X, state.point(v).x + 12.0);
+                    }
+                    match solver.solve(Step { from: &state, from_loads, constraints: &cons, loads }) {
+                        Ok(eq) => {
+                            out.push((eq.state.as_slice().iter().map(|x| x.to_bits()).collect(), eq.report.iterations, eq.report.residual.to_bits(), eq.report.energy.to_bits()));
+                            state = eq.state;
+                        }
+                        Err(_) => out.push((Vec::new(), k, 0, 0)),
+                    }
+                }
+                out
+            };
+            let (with, without) = (run(true), run(false));
+            assert!(without.iter().any(|o| o.0.is_empty()), "closed {closed}: the sequence must have a failing solve");
+            for (k, (a, b)) in with.iter().zip(&without).enumerate() {
+                assert_eq!(a, b, "closed {closed}: solve {k} differs with the remembered residual");
+            }
         }
     }
 
