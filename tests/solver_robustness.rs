@@ -928,3 +928,52 @@ fn inertia_query_refuses_a_free_rigid_motion() {
     two_pins.set(n - 1, Dof::Y, 0.0);
     assert_eq!(solver.negative_eigenvalues(&rest, &two_pins), Ok(0));
 }
+
+/// A 1,000-vertex column pushed toward its clamp by a tenth of its length in
+/// one step comes to rest, straight and compressed, at a saddle with about
+/// 160 ways down. Halving the sub-steps that end at such saddles
+/// (`split_saddles_from`) lets the rod buckle where few modes have appeared.
+/// The reference is the same solve with splitting off, which leaves that
+/// saddle directly. Both must reach the same stable shape (up to the side it
+/// buckles to), and the split path must take fewer Newton iterations (the
+/// direct one wrinkles the rod and then crawls through the shapes between;
+/// measured 125 against 240).
+#[test]
+fn a_far_push_split_at_saddles_with_many_ways_down_reaches_the_same_buckled_shape_sooner() {
+    let n = 1000;
+    let curve = straight(n, 1.0);
+    let len = (n - 1) as f64;
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    cons.set(n - 1, Dof::X, 0.9 * len);
+    cons.set(n - 1, Dof::Y, 0.0);
+    let rest = State::rest(&curve);
+    let push = |split_from: usize| {
+        let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+        solver.options.split_saddles_from = split_from;
+        let eq = solver.solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &[] }).expect("the push converges");
+        assert!(eq.report.converged);
+        assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "a stable equilibrium (split from {split_from})");
+        eq
+    };
+    let split = push(SolverOptions::default().split_saddles_from);
+    let direct = push(usize::MAX);
+    eprintln!("split: {:?}\ndirect: {:?}", split.report, direct.report);
+    // (mirror images are the same shape)
+    let side = (split.state.point(n / 2).y * direct.state.point(n / 2).y).signum();
+    let apart = (0..n)
+        .map(|v| {
+            let (a, b) = (split.state.point(v), direct.state.point(v));
+            (a.x - b.x).abs().max((a.y - side * b.y).abs())
+        })
+        .fold(0.0, f64::max);
+    assert!(apart < 1e-6 * len, "the same buckled shape: {apart} apart");
+    let sway = (0..n).map(|v| split.state.point(v).y.abs()).fold(0.0, f64::max) / len;
+    assert!(sway > 0.15, "buckled (sway / L {sway})");
+    assert!(
+        split.report.iterations < direct.report.iterations,
+        "splitting took {} Newton iterations, leaving the saddle directly {}",
+        split.report.iterations,
+        direct.report.iterations
+    );
+}

@@ -68,6 +68,11 @@ pub struct SolverOptions {
     /// zero residual (saddles). With 0 a saddle is accepted as an
     /// equilibrium.
     pub max_escapes: usize,
+    /// Directions of negative curvature from which a saddle that a large
+    /// sub-step of a prescribed motion comes to rest at halves the sub-step
+    /// instead of being left (see [`SPLIT_SADDLES_FROM`], the default);
+    /// `usize::MAX`: never.
+    pub split_saddles_from: usize,
     /// Whether a sub-step's predictor reuses the factor of the Newton
     /// iteration that led to its start (saving a factorisation per drag
     /// step) instead of factoring the tangent there.
@@ -83,6 +88,7 @@ impl Default for SolverOptions {
             max_rotation_step: 0.5,
             max_move_step: 0.1,
             max_escapes: 20,
+            split_saddles_from: SPLIT_SADDLES_FROM,
             reuse_factor: true,
         }
     }
@@ -232,6 +238,11 @@ pub struct Solver {
     /// (reset to [`SHIFT_EXPONENT_START`] by every solve), and whether the
     /// latest Newton step was one of its.
     shift_exponent: (i32, bool),
+    /// Whether a Newton solve that comes to rest at a saddle with
+    /// [`SolverOptions::split_saddles_from`] or more directions of negative curvature
+    /// gives up instead of leaving it ([`Solver::displacement_stage`] then
+    /// halves its sub-step), and whether the latest one did.
+    split_saddles: (bool, bool),
 }
 
 /// A residual without loads that [`Solver::newton_in`] wrote into
@@ -345,6 +356,7 @@ impl Solver {
             residual_memo: None,
             reuse_residual: true,
             shift_exponent: (SHIFT_EXPONENT_START, false),
+            split_saddles: (false, false),
             floors: FloorCache::default(),
         })
     }
@@ -1029,7 +1041,14 @@ impl Solver {
             // at all should fail in about the time it did).
             let snap = dt <= dt_cap / 64.0 && dt > dt_cap / 1024.0;
             let budget = if snap { 10 * self.options.max_iterations } else { self.options.max_iterations };
-            match self.substep(q, trial, fixed, f, report, budget) {
+            self.split_saddles = (dt > SPLIT_SADDLES_ABOVE * dt_cap, false);
+            let outcome = self.substep(q, trial, fixed, f, report, budget);
+            let split = std::mem::replace(&mut self.split_saddles, (false, false)).1;
+            match outcome {
+                Err(_) if split => {
+                    dt *= 0.5;
+                    self.chain.forget();
+                }
                 // A jump that persists on a tiny sub-step is a snap (a limit
                 // point of the prescribed path, as when a twisted rod throws a
                 // loop): a real rod snaps too, so the stable equilibrium on
@@ -1287,6 +1306,10 @@ impl Solver {
         let mut assembled: Option<f64> = None;
         let mut best = f64::INFINITY;
         let mut stalled = 0;
+        // Whether the latest iterate could not be improved on (no step above
+        // the unknowns' resolution, or no step length that goes down) while
+        // near convergence, at a saddle: it is then taken as at rest.
+        let mut stuck = false;
         while done < limit {
             done += 1;
             if self.cancelled() {
@@ -1309,7 +1332,7 @@ impl Solver {
             } else {
                 stalled += 1;
             }
-            let at_rest = res.converged || (stalled >= 3 && res.near);
+            let at_rest = res.converged || (stalled >= 3 && res.near) || std::mem::take(&mut stuck);
             if stalled >= 3 && res.near && inertia_known && !saddle {
                 return Ok(());
             }
@@ -1360,6 +1383,18 @@ impl Solver {
                 if let Some(d) = self.chain.negative_direction(&self.krel) {
                     negative_dir = Some(d);
                 }
+            }
+            // Resting at a saddle with many directions down, on a large
+            // sub-step: the path passed that many bifurcations (a straight
+            // rod pushed far toward its clamp); leaving along one of them
+            // wrinkles the rod and Newton crawls through the shapes between
+            // (1,000 iterations on 10,000 vertices). A smaller sub-step
+            // meets fewer, and the buckled shape it reaches is the next
+            // one's start. (Not down to one: leaving a saddle that has just
+            // appeared is slow too, the energy being flat to fourth order.)
+            if at_rest && saddle && self.split_saddles.0 && chain_negative.unwrap_or(self.factor.negative) >= self.options.split_saddles_from {
+                self.split_saddles.1 = true;
+                return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
             }
             if at_rest {
                 if let Some(d) = negative_dir.take() {
@@ -1457,8 +1492,14 @@ impl Solver {
             }
             // A step below the resolution of the stored unknowns changes nothing.
             if (0..n3).all(|i| step[i].abs() <= 4.0 * f64::EPSILON * q[i].abs().max(1e-300)) {
-                if res.near {
+                if res.near && !saddle {
                     return Ok(());
+                }
+                if res.near {
+                    // (at a saddle: the next iteration, from the same point,
+                    // leaves it or keeps it as one at rest)
+                    stuck = true;
+                    continue;
                 }
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
             }
@@ -1498,8 +1539,13 @@ impl Solver {
                 // Round-off floor: accept if already nearly converged.
                 let energy = self.assemble(q, true);
                 let res = self.residual(energy, q, f, fixed, &mut r);
-                if res.near {
+                if res.near && !saddle {
                     return Ok(());
+                }
+                if res.near {
+                    assembled = Some(energy);
+                    stuck = true;
+                    continue;
                 }
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
             }
@@ -1809,6 +1855,20 @@ const LONG_CURVE: usize = 1000;
 /// The smallest shift a solve's first shifted step tries: `10^-6` times the
 /// diagonal.
 const SHIFT_EXPONENT_START: i32 = -6;
+
+/// Sub-steps larger than this fraction of the largest one are halved where
+/// they end at a saddle with [`SolverOptions::split_saddles_from`] or more
+/// directions of negative curvature (see [`Solver::newton_in`]).
+const SPLIT_SADDLES_ABOVE: f64 = 1e-4;
+
+/// Directions of negative curvature from which a saddle at rest splits its
+/// sub-step, by default. Measured on a clamped rod pushed toward its clamp by 2, 10 and
+/// 30% of its length in one step (Newton iterations with 2 / 8 / none):
+/// 50 vertices 171 / 20 / 20, 1,000 vertices 148 / 125 / 240, 3,000
+/// vertices 211 / 199 / 768, 10,000 vertices 522 / 522 / 1,022 at 10%; at
+/// 2% and 30%, 1,000 and 3,000 vertices 1.6-3.4 times fewer, 200 vertices
+/// 10% more.
+pub const SPLIT_SADDLES_FROM: usize = 8;
 
 /// Curves with at least this many open elements are assembled on two threads.
 const PARALLEL_ELEMENTS: usize = 4096;
