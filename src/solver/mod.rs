@@ -1018,6 +1018,9 @@ impl Solver {
         let mut t = 0.0f64;
         let mut dt = dt_cap;
         let mut last_error = None;
+        // (splits at saddles are bounded per stage, so that a path that kept
+        // meeting them costs at most this many sub-steps more than before)
+        let mut splits_left = MAX_SADDLE_SPLITS;
         while t < 1.0 {
             if report.substeps >= self.options.max_substeps || dt < 1e-6 {
                 return Err(match last_error {
@@ -1041,11 +1044,12 @@ impl Solver {
             // at all should fail in about the time it did).
             let snap = dt <= dt_cap / 64.0 && dt > dt_cap / 1024.0;
             let budget = if snap { 10 * self.options.max_iterations } else { self.options.max_iterations };
-            self.split_saddles = (dt > SPLIT_SADDLES_ABOVE * dt_cap, false);
+            self.split_saddles = (dt > SPLIT_SADDLES_ABOVE * dt_cap && splits_left > 0, false);
             let outcome = self.substep(q, trial, fixed, f, report, budget);
             let split = std::mem::replace(&mut self.split_saddles, (false, false)).1;
             match outcome {
                 Err(_) if split => {
+                    splits_left -= 1;
                     dt *= 0.5;
                     self.chain.forget();
                 }
@@ -1869,6 +1873,10 @@ const SPLIT_SADDLES_ABOVE: f64 = 1e-4;
 /// 2% and 30%, 1,000 and 3,000 vertices 1.6-3.4 times fewer, 200 vertices
 /// 10% more.
 pub const SPLIT_SADDLES_FROM: usize = 8;
+
+/// Sub-steps one stage of a prescribed motion splits at saddles at most
+/// (from the largest sub-step down to [`SPLIT_SADDLES_ABOVE`] takes 14).
+const MAX_SADDLE_SPLITS: usize = 64;
 
 /// Curves with at least this many open elements are assembled on two threads.
 const PARALLEL_ELEMENTS: usize = 4096;
