@@ -5,7 +5,7 @@ mod support;
 use flexcurve::model::{Constraints, Dof, Load, Material, ModelKind, State, Theory, Vector};
 use flexcurve::solver::{Solver, Step};
 use std::f64::consts::{PI, TAU};
-use support::{clamp, straight};
+use support::{clamp, pinned_column, straight};
 
 fn solve_cantilever(n: usize, len: f64, mat: Material, model: ModelKind, load: Load) -> (State, Solver) {
     let curve = straight(n, len / (n - 1) as f64);
@@ -200,12 +200,8 @@ fn prescribed_end_rotation_bends_into_an_arc() {
 #[test]
 fn a_long_column_pushed_along_its_axis_buckles_into_the_elastica() {
     let n = 1000;
-    let curve = straight(n, 1.0);
+    let (curve, cons) = pinned_column(n, 0.9);
     let len = (n - 1) as f64;
-    let mut cons = Constraints::new();
-    clamp(&mut cons, &curve, 0);
-    cons.set(n - 1, Dof::X, 0.9 * len);
-    cons.set(n - 1, Dof::Y, 0.0);
     let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
     let rest = State::rest(&curve);
     let eq = solver.solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &[] }).expect("the push converges");

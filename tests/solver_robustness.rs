@@ -7,7 +7,7 @@ mod support;
 use flexcurve::model::{Constraints, Curve, Dof, Load, Material, ModelError, ModelKind, Point, State, Vector};
 use flexcurve::solver::{SolveError, Solver, SolverOptions, Step};
 use std::f64::consts::TAU;
-use support::{clamp, straight};
+use support::{clamp, pinned_column, straight};
 
 fn step<'a>(from: &'a State, constraints: &'a Constraints) -> Step<'a> {
     Step { from, from_loads: &[], constraints, loads: &[] }
@@ -941,12 +941,8 @@ fn inertia_query_refuses_a_free_rigid_motion() {
 #[test]
 fn a_far_push_split_at_saddles_with_many_ways_down_reaches_the_same_buckled_shape_sooner() {
     let n = 1000;
-    let curve = straight(n, 1.0);
+    let (curve, cons) = pinned_column(n, 0.9);
     let len = (n - 1) as f64;
-    let mut cons = Constraints::new();
-    clamp(&mut cons, &curve, 0);
-    cons.set(n - 1, Dof::X, 0.9 * len);
-    cons.set(n - 1, Dof::Y, 0.0);
     let rest = State::rest(&curve);
     let push = |split_from: usize| {
         let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();

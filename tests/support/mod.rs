@@ -37,6 +37,18 @@ pub fn clamp(constraints: &mut Constraints, curve: &Curve, v: usize) {
     constraints.set(v, Dof::Theta, 0.0);
 }
 
+/// A straight column of `n` unit segments along +x, clamped at vertex 0,
+/// its last vertex pinned at `ratio` of its length from the clamp (pushed
+/// toward it for `ratio < 1`).
+pub fn pinned_column(n: usize, ratio: f64) -> (Curve, Constraints) {
+    let curve = straight(n, 1.0);
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    cons.set(n - 1, Dof::X, ratio * (n - 1) as f64);
+    cons.set(n - 1, Dof::Y, 0.0);
+    (curve, cons)
+}
+
 /// Signed turning angle of the polyline at each interior vertex (every
 /// vertex when closed).
 pub fn turning(pts: &[Point], closed: bool) -> Vec<f64> {
