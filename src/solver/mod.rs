@@ -1044,11 +1044,15 @@ impl Solver {
             // at all should fail in about the time it did).
             let snap = dt <= dt_cap / 64.0 && dt > dt_cap / 1024.0;
             let budget = if snap { 10 * self.options.max_iterations } else { self.options.max_iterations };
-            self.split_saddles = (dt > SPLIT_SADDLES_ABOVE * dt_cap && splits_left > 0, false);
+            self.split_saddles = (self.n >= SPLIT_SADDLES_VERTICES && dt > SPLIT_SADDLES_ABOVE * dt_cap && splits_left > 0, false);
             let outcome = self.substep(q, trial, fixed, f, report, budget);
             let split = std::mem::replace(&mut self.split_saddles, (false, false)).1;
             match outcome {
                 Err(_) if split => {
+                    // (an attempt split at a saddle is not one of the path's
+                    // sub-steps, and is bounded apart: `max_substeps` is
+                    // not spent on it)
+                    report.substeps -= 1;
                     splits_left -= 1;
                     dt *= 0.5;
                     self.chain.forget();
@@ -1501,8 +1505,10 @@ impl Solver {
                 }
                 if res.near {
                     // (at a saddle: the next iteration, from the same point,
-                    // leaves it or keeps it as one at rest)
+                    // leaves it or keeps it as one at rest, even past the
+                    // budget)
                     stuck = true;
+                    limit = limit.max(done + 1);
                     continue;
                 }
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
@@ -1549,6 +1555,7 @@ impl Solver {
                 if res.near {
                     assembled = Some(energy);
                     stuck = true;
+                    limit = limit.max(done + 1);
                     continue;
                 }
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
@@ -1873,6 +1880,14 @@ const SPLIT_SADDLES_ABOVE: f64 = 1e-4;
 /// 2% and 30%, 1,000 and 3,000 vertices 1.6-3.4 times fewer, 200 vertices
 /// 10% more.
 pub const SPLIT_SADDLES_FROM: usize = 8;
+
+/// Curves from which sub-steps are split at saddles. A reviewer's fuzzing
+/// (1,100 scenes; the split fired on straight rods pushed along their axis
+/// only, and every result was the same shape): on 50-400 vertices it cost
+/// up to 1.9 times the Newton iterations (mostly pinned-pinned rods pushed
+/// 16-30%, median 1.0); on 500-5,000 vertices the medians were 0.36-0.94
+/// times (the worst 1.68, pinned-pinned; clamped ones down to 0.18).
+const SPLIT_SADDLES_VERTICES: usize = 500;
 
 /// Sub-steps one stage of a prescribed motion splits at saddles at most
 /// (from the largest sub-step down to [`SPLIT_SADDLES_ABOVE`] takes 14).
