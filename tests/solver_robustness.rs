@@ -973,3 +973,31 @@ fn a_far_push_split_at_saddles_with_many_ways_down_reaches_the_same_buckled_shap
         direct.report.iterations
     );
 }
+
+/// On short curves sub-steps are not split at saddles: there leaving them
+/// directly was as fast or faster (a reviewer's case: a pinned-pinned rod
+/// of 50 vertices, `corotational`, pushed 16.49% in one step took 28 Newton
+/// iterations directly and 54 split). Reference: the same solve with
+/// splitting off, which must give the same bits and the same report.
+#[test]
+fn a_short_rod_pushed_far_is_not_split_at_saddles() {
+    let n = 50;
+    let curve = straight(n, 1.0);
+    let mut cons = Constraints::new();
+    cons.set(0, Dof::X, 0.0);
+    cons.set(0, Dof::Y, 0.0);
+    cons.set(n - 1, Dof::X, (1.0 - 0.1649) * (n - 1) as f64);
+    cons.set(n - 1, Dof::Y, 0.0);
+    let rest = State::rest(&curve);
+    let push = |split_from: usize| {
+        let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Corotational).unwrap();
+        solver.options.split_saddles_from = split_from;
+        let eq = solver.solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &[] }).expect("the push converges");
+        assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "a stable equilibrium (split from {split_from})");
+        eq
+    };
+    let (default, direct) = (push(SolverOptions::default().split_saddles_from), push(usize::MAX));
+    assert!(default.state.points().iter().map(|p| p.y.abs()).fold(0.0, f64::max) > 5.0, "buckled");
+    assert_eq!(default.report, direct.report);
+    assert_eq!(default.state, direct.state);
+}
