@@ -70,8 +70,8 @@ pub struct SolverOptions {
     pub max_escapes: usize,
     /// Directions of negative curvature from which a saddle that a large
     /// sub-step of a prescribed motion comes to rest at halves the sub-step
-    /// instead of being left (see [`SPLIT_SADDLES_FROM`], the default);
-    /// `usize::MAX`: never.
+    /// instead of being left, on curves of 500 vertices or more (see
+    /// [`SPLIT_SADDLES_FROM`], the default); `usize::MAX`: never.
     pub split_saddles_from: usize,
     /// Whether a sub-step's predictor reuses the factor of the Newton
     /// iteration that led to its start (saving a factorisation per drag
