@@ -115,6 +115,7 @@ impl ChainTangent {
     /// Largest absolute diagonal entry (NaN entries ignored).
     pub fn max_diag(&self) -> f64 {
         let bigger = |m: f64, v: f64| if v.abs() > m { v.abs() } else { m };
+        let block_max = |m: f64, d: &Sym3| bigger(bigger(bigger(m, d[(0, 0)]), d[(1, 1)]), d[(2, 2)]);
         // Four running maxima, each block's three entries into its own: the
         // largest of a set does not depend on the order it is taken in, and
         // one chain of comparisons through 3 n entries took as long as a
@@ -123,10 +124,10 @@ impl ChainTangent {
         let mut blocks = self.diag.chunks_exact(4);
         for quad in &mut blocks {
             for (m, d) in lanes.iter_mut().zip(quad) {
-                *m = bigger(bigger(bigger(*m, d[(0, 0)]), d[(1, 1)]), d[(2, 2)]);
+                *m = block_max(*m, d);
             }
         }
-        let m = blocks.remainder().iter().fold(lanes[0], |m, d| bigger(bigger(bigger(m, d[(0, 0)]), d[(1, 1)]), d[(2, 2)]));
+        let m = blocks.remainder().iter().fold(lanes[0], block_max);
         lanes[1..].iter().fold(m, |m, &l| bigger(m, l))
     }
 

@@ -1382,16 +1382,6 @@ impl Solver {
                 Some(k) => k > 0,
                 None => ok && !self.factor.is_positive_definite(),
             };
-            // At a saddle whose inertia the plain elimination gets wrong (a
-            // long straight rod pushed along its axis, say: it stayed
-            // straight, compressed like a spring), the chain solve's own
-            // direction of negative curvature (its factor is still that of
-            // this iterate's tangent).
-            if at_rest && saddle && !plain_agrees {
-                if let Some(d) = self.chain.negative_direction(&self.krel) {
-                    negative_dir = Some(d);
-                }
-            }
             // Resting at a saddle with many directions down, on a large
             // sub-step: the path passed that many bifurcations (a straight
             // rod pushed far toward its clamp); leaving along one of them
@@ -1403,6 +1393,16 @@ impl Solver {
             if at_rest && saddle && self.split_saddles.0 && chain_negative.unwrap_or(self.factor.negative) >= self.options.split_saddles_from {
                 self.split_saddles.1 = true;
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
+            }
+            // At a saddle whose inertia the plain elimination gets wrong (a
+            // long straight rod pushed along its axis, say: it stayed
+            // straight, compressed like a spring), the chain solve's own
+            // direction of negative curvature (its factor is still that of
+            // this iterate's tangent).
+            if at_rest && saddle && !plain_agrees {
+                if let Some(d) = self.chain.negative_direction(&self.krel) {
+                    negative_dir = Some(d);
+                }
             }
             if at_rest {
                 if let Some(d) = negative_dir.take() {
@@ -1500,10 +1500,10 @@ impl Solver {
             }
             // A step below the resolution of the stored unknowns changes nothing.
             if (0..n3).all(|i| step[i].abs() <= 4.0 * f64::EPSILON * q[i].abs().max(1e-300)) {
-                if res.near && !saddle {
-                    return Ok(());
-                }
                 if res.near {
+                    if !saddle {
+                        return Ok(());
+                    }
                     // (at a saddle: the next iteration, from the same point,
                     // leaves it or keeps it as one at rest, even past the
                     // budget)
@@ -1549,10 +1549,10 @@ impl Solver {
                 // Round-off floor: accept if already nearly converged.
                 let energy = self.assemble(q, true);
                 let res = self.residual(energy, q, f, fixed, &mut r);
-                if res.near && !saddle {
-                    return Ok(());
-                }
                 if res.near {
+                    if !saddle {
+                        return Ok(());
+                    }
                     assembled = Some(energy);
                     stuck = true;
                     limit = limit.max(done + 1);
@@ -1797,9 +1797,6 @@ impl Solver {
 /// `gabs` holding the gradient's magnitudes (fixed dofs have none); and
 /// whether every load was `+0.0`.
 fn residual_pass(r: &mut [f64], fixed: &[bool], grad: &[f64], gabs: &[f64], f: &[f64], q: &[f64], tol: f64) -> (f64, f64, f64, bool) {
-    // One pass without branches: residual, its largest entry, the work
-    // of the loads and the largest excess over the tolerance (fixed dofs
-    // have none).
     let (mut max_abs, mut work, mut excess) = (0.0f64, 0.0, f64::NEG_INFINITY);
     let unloaded = unloaded(f);
     if unloaded {
