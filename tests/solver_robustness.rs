@@ -1001,3 +1001,27 @@ fn a_short_rod_pushed_far_is_not_split_at_saddles() {
     assert_eq!(default.report, direct.report);
     assert_eq!(default.state, direct.state);
 }
+
+/// A long soft cantilever dragged sideways (the benchmark's drag, 1,000
+/// vertices) converges on every step, never stalling at the round-off
+/// floor. Its last Newton step lowers the energy (near 1e-6) by about
+/// 3e-19, less than rounding moves the difference of two such energies (up
+/// to 1.3e-18, measured), so only a line search that knows that floor takes
+/// the full step, judged by the residual. Before it did, 5 of these 30
+/// steps stalled at residuals near 7e-12 after 5 to 7 iterations (the line
+/// search halving the step 5 to 8 times), where every other step ends near
+/// 1e-14 after 3.
+#[test]
+fn a_long_cantilever_dragged_sideways_never_stalls_at_the_round_off_floor() {
+    let (curve, mut cons, v) = flexcurve::bench::case(1000, false);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let mut state = State::rest(&curve);
+    for k in 0..30 {
+        let p = state.point(v);
+        cons.set(v, Dof::X, p.x);
+        cons.set(v, Dof::Y, p.y + 0.5);
+        let eq = solver.solve(step(&state, &cons)).expect("a drag step converges");
+        assert!(eq.report.iterations <= 3 && eq.report.residual < 1e-12, "step {k}: {:?}", eq.report);
+        state = eq.state;
+    }
+}
