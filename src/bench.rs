@@ -2,7 +2,11 @@
 //! exactly what the editor does after a key press. Figures are medians over
 //! repeated steps; ratios compare one Newton iteration with one bare
 //! factorisation + solve of the same tangent, with the block `L D L^T` of
-//! [`crate::solver::blocks`] and with faer's general sparse Cholesky.
+//! [`crate::solver::blocks`] and with faer's general sparse Cholesky. Each
+//! step's ratio pairs its iteration with a factorisation timed right after
+//! it, of the tangent it ended on, so that a machine whose speed drifts
+//! (shared, noisy) moves both alike; the ratios reported are the medians of
+//! those pairs.
 
 use std::time::{Duration, Instant};
 
@@ -30,6 +34,11 @@ pub struct DragFigures {
     /// Median time of one factorisation + solve of the chain tangent (the
     /// matrix a Newton iteration factors, see [`crate::solver::chain`]).
     pub chain_factor_solve: Duration,
+    /// Median over the steps of a step's iteration time over the bare block
+    /// factorisation + solve timed just after it.
+    pub iteration_per_factor_solve: f64,
+    /// The same against the chain tangent's factorisation + solve.
+    pub iteration_per_chain_factor_solve: f64,
     /// Median time of one faer sparse Cholesky (analysis included) + solve.
     pub faer_factor_solve: Option<Duration>,
 }
@@ -80,6 +89,10 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
     let mut times = Vec::new();
     let mut iters = Vec::new();
     let mut per_iter = Vec::new();
+    // (a solver of its own for the bare factorisations, so that the drag's
+    // solver keeps its caches as the editor's would)
+    let mut probe = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear)?;
+    let (mut fs, mut cfs, mut ratios, mut chain_ratios) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for k in 0..=steps {
         let p = state.point(v);
         let dir = if closed { p.coords.normalize() } else { nalgebra::Vector2::new(0.0, 1.0) };
@@ -92,9 +105,15 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
         state = eq.state;
         if k > 0 {
             // the first step warms caches and allocations up
+            let it = dt / eq.report.iterations.max(1) as u32;
             times.push(dt);
             iters.push(eq.report.iterations as f64);
-            per_iter.push(dt / eq.report.iterations.max(1) as u32);
+            per_iter.push(it);
+            let (block, chain) = bare_factor_solves(&mut probe, &state, &cons, closed)?;
+            fs.push(block);
+            cfs.push(chain);
+            ratios.push(it.as_secs_f64() / block.as_secs_f64().max(1e-12));
+            chain_ratios.push(it.as_secs_f64() / chain.as_secs_f64().max(1e-12));
         }
     }
     // One assembly (forces and chain tangent) alone, at the last equilibrium.
@@ -104,38 +123,13 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
         std::hint::black_box(solver.assemble_tangent(state.as_slice()));
         asm.push(t0.elapsed());
     }
-    // Bare factorisation + solve of the tangent at the last equilibrium.
-    let mut k = solver.tangent(state.as_slice());
+    // faer's on the tangent at the last equilibrium.
+    let mut k = probe.tangent(state.as_slice());
     let fixed = cons.fixed_mask(n);
     let scale = k.max_diag();
     k.apply_dirichlet(&fixed, scale);
-    let mut factor = Factor::default();
     let rhs: Vec<f64> = (0..3 * n).map(|i| if fixed[i] { 0.0 } else { 1e-3 * ((i % 7) as f64 - 3.0) }).collect();
-    let mut fs = Vec::new();
-    for _ in 0..steps.max(3) {
-        let mut x = rhs.clone();
-        let t0 = Instant::now();
-        factor.factor(&k).map_err(|e| SolveError::Singular { vertex: e.vertex })?;
-        factor.solve_in_place(&mut x);
-        fs.push(t0.elapsed());
-        std::hint::black_box(&x);
-    }
     let faer_fs = faer_factor_solve(&k, &rhs, steps.max(3));
-    // The same for the chain tangent, masked as a Newton iteration masks it.
-    let kc = solver.chain_tangent(state.as_slice());
-    let (zfixed, _) = crate::solver::chain::chain_mask(&fixed, closed);
-    let zrhs: Vec<f64> = (0..3 * n).map(|i| if zfixed[i] { 0.0 } else { 1e-3 * ((i % 7) as f64 - 3.0) }).collect();
-    let scale = kc.max_diag();
-    let mut chain = ChainFactor::default();
-    let mut cfs = Vec::new();
-    for _ in 0..steps.max(3) {
-        let mut x = zrhs.clone();
-        let t0 = Instant::now();
-        chain.factor_masked(&kc, &zfixed, scale).map_err(|_| SolveError::Singular { vertex: 0 })?;
-        chain.solve_in_place(&mut x);
-        cfs.push(t0.elapsed());
-        std::hint::black_box(&x);
-    }
     Ok(DragFigures {
         vertices: n,
         closed,
@@ -145,9 +139,50 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
         iteration: median(per_iter),
         factor_solve: median(fs),
         chain_factor_solve: median(cfs),
+        iteration_per_factor_solve: median_f(ratios),
+        iteration_per_chain_factor_solve: median_f(chain_ratios),
         assembly: median(asm),
         faer_factor_solve: faer_fs,
     })
+}
+
+/// One bare factorisation + solve, timed, of the tangent at `state`: the
+/// block `L D L^T` of the absolute tangent with the prescribed dofs
+/// replaced by a scaled identity, and the chain tangent's, masked as a
+/// Newton iteration masks it (each timed on its second run: the first
+/// allocates the factor's storage, which a Newton iteration reuses).
+fn bare_factor_solves(probe: &mut Solver, state: &State, cons: &Constraints, closed: bool) -> Result<(Duration, Duration), SolveError> {
+    let n = probe.vertex_count();
+    let mut k = probe.tangent(state.as_slice());
+    let fixed = cons.fixed_mask(n);
+    let scale = k.max_diag();
+    k.apply_dirichlet(&fixed, scale);
+    let rhs: Vec<f64> = (0..3 * n).map(|i| if fixed[i] { 0.0 } else { 1e-3 * ((i % 7) as f64 - 3.0) }).collect();
+    let mut factor = Factor::default();
+    let mut block = Duration::ZERO;
+    for _ in 0..2 {
+        let mut x = rhs.clone();
+        let t0 = Instant::now();
+        factor.factor(&k).map_err(|e| SolveError::Singular { vertex: e.vertex })?;
+        factor.solve_in_place(&mut x);
+        block = t0.elapsed();
+        std::hint::black_box(&x);
+    }
+    let kc = probe.chain_tangent(state.as_slice());
+    let (zfixed, _) = crate::solver::chain::chain_mask(&fixed, closed);
+    let zrhs: Vec<f64> = (0..3 * n).map(|i| if zfixed[i] { 0.0 } else { 1e-3 * ((i % 7) as f64 - 3.0) }).collect();
+    let scale = kc.max_diag();
+    let mut chain = ChainFactor::default();
+    let mut chained = Duration::ZERO;
+    for _ in 0..2 {
+        let mut x = zrhs.clone();
+        let t0 = Instant::now();
+        chain.factor_masked(&kc, &zfixed, scale).map_err(|_| SolveError::Singular { vertex: 0 })?;
+        chain.solve_in_place(&mut x);
+        chained = t0.elapsed();
+        std::hint::black_box(&x);
+    }
+    Ok((block, chained))
 }
 
 /// faer's general sparse Cholesky (ordering, symbolic and numeric

@@ -167,3 +167,23 @@ fn a_good_scene_solves_deterministically_and_its_result_reads_back() {
     assert!(status.success());
     assert_eq!(std::fs::read_to_string(&out).unwrap(), first);
 }
+
+/// A command whose standard output is closed early (`flexcurve bench |
+/// head -3`) ends with an error that says so, not with a panic (a panic
+/// exits with 101).
+#[test]
+fn a_closed_standard_output_is_an_error_not_a_panic() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_flexcurve"))
+        .args(["bench", "--steps", "1", "--max-vertices", "1000"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // (the reading end closes before the figures are written)
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(stderr.contains("error: standard output"), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+}

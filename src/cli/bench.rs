@@ -22,6 +22,13 @@ fn ms(d: Duration) -> String {
     format!("{:.3}", d.as_secs_f64() * 1e3)
 }
 
+/// `println!` through [`super::stdout`]: a closed pipe ends the command
+/// with an error instead of a panic.
+macro_rules! out {
+    () => { super::stdout("\n")? };
+    ($($arg:tt)*) => { super::stdout(&format!("{}\n", format_args!($($arg)*)))? };
+}
+
 pub fn run(args: &Args) -> CliResult {
     if args.steps == 0 {
         return Err(super::fail("--steps must be at least 1"));
@@ -29,12 +36,13 @@ pub fn run(args: &Args) -> CliResult {
     if cfg!(debug_assertions) {
         eprintln!("note: this is a debug build; run `cargo run --release -- bench` for real figures");
     }
-    println!("drag step: one vertex moved by half a segment from an equilibrium, solved to convergence");
-    println!("(medians over {} steps, in ms; iteration = step time / Newton iterations; f+s = one bare", args.steps);
-    println!(" factorisation + solve of the tangent: absolute 3x3 blocks, the chain tangent a Newton");
-    println!(" iteration factors, and faer's general sparse Cholesky)");
-    println!();
-    println!(
+    out!("drag step: one vertex moved by half a segment from an equilibrium, solved to convergence");
+    out!("(medians over {} steps, in ms; iteration = step time / Newton iterations; f+s = one bare", args.steps);
+    out!(" factorisation + solve of the tangent: absolute 3x3 blocks, the chain tangent a Newton");
+    out!(" iteration factors, and faer's general sparse Cholesky; iter/f+s and iter/chain: medians of");
+    out!(" each step's ratio to the factorisation timed right after it, of the tangent it ended on)");
+    out!();
+    out!(
         "{:>8} {:>6} {:>9} {:>5} {:>9} {:>9} {:>8} {:>9} {:>10} {:>9} {:>9}",
         "vertices", "curve", "step ms", "iters", "iter ms", "block f+s", "iter/f+s", "chain f+s", "iter/chain", "faer f+s", "assembly"
     );
@@ -44,12 +52,11 @@ pub fn run(args: &Args) -> CliResult {
                 Ok(f) => f,
                 Err(e) => {
                     // A failed case is a figure too: say so and go on.
-                    println!("{:>8} {:>6}  failed: {e}", n, if closed { "closed" } else { "open" });
+                    out!("{:>8} {:>6}  failed: {e}", n, if closed { "closed" } else { "open" });
                     continue;
                 }
             };
-            let ratio = |d: Duration| f.iteration.as_secs_f64() / d.as_secs_f64().max(1e-12);
-            println!(
+            out!(
                 "{:>8} {:>6} {:>9} {:>5.1} {:>9} {:>9} {:>8.2} {:>9} {:>10.2} {:>9} {:>9}",
                 n,
                 if closed { "closed" } else { "open" },
@@ -57,15 +64,15 @@ pub fn run(args: &Args) -> CliResult {
                 f.iterations,
                 ms(f.iteration),
                 ms(f.factor_solve),
-                ratio(f.factor_solve),
+                f.iteration_per_factor_solve,
                 ms(f.chain_factor_solve),
-                ratio(f.chain_factor_solve),
+                f.iteration_per_chain_factor_solve,
                 f.faer_factor_solve.map(ms).unwrap_or_else(|| "-".into()),
                 ms(f.assembly),
             );
         }
     }
-    println!();
+    out!();
     let case = crate::warp::bench_case();
     let mut times = Vec::new();
     for _ in 0..args.steps {
@@ -75,7 +82,7 @@ pub fn run(args: &Args) -> CliResult {
     }
     times.sort();
     let (w, h) = (1024u32, 256u32);
-    println!(
+    out!(
         "warp: {w}x{h} image onto a {}-vertex curve: {} ms (median of {})",
         1000,
         ms(times[times.len() / 2]),

@@ -57,7 +57,7 @@ pub fn run(args: &Args) -> CliResult {
     let svg = export(&loaded.problem, &loaded.state, &options);
     match &args.out {
         Some(path) => write_atomic(path, svg.as_bytes())?,
-        None => print!("{svg}"),
+        None => super::stdout(&svg)?,
     }
     Ok(())
 }

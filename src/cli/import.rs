@@ -63,7 +63,7 @@ pub fn run(args: &Args) -> CliResult {
     let json = scene.to_json();
     match &args.out {
         Some(path) => write_atomic(path, json.as_bytes())?,
-        None => print!("{json}"),
+        None => super::stdout(&json)?,
     }
     Ok(())
 }

@@ -13,6 +13,14 @@ pub mod warp;
 /// process exits non-zero.
 pub type CliResult = Result<(), Box<dyn std::error::Error>>;
 
+/// Writes to standard output; a closed pipe (`flexcurve bench | head`) is
+/// an error, not a panic.
+pub fn stdout(text: &str) -> CliResult {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    out.write_all(text.as_bytes()).and_then(|()| out.flush()).map_err(|e| fail(format!("standard output: {e}")))
+}
+
 /// A plain error message for the command line.
 pub fn fail(msg: impl Into<String>) -> Box<dyn std::error::Error> {
     msg.into().into()

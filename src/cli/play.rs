@@ -8,10 +8,10 @@
 //! output gets the final screen as text instead. `--svg` also writes the
 //! final curve as SVG. The same inputs give byte-identical outputs.
 
-use std::io::{Read, Write};
+use std::io::Read;
 use std::path::{Path, PathBuf};
 
-use super::{CliResult, fail};
+use super::{CliResult, fail, stdout};
 use crate::app;
 use crate::playback::record::BUILTIN;
 use crate::playback::{self, MAX_SIZE, PlaybackError};
@@ -69,12 +69,6 @@ fn read_script(path: &Path) -> Result<String, Box<dyn std::error::Error>> {
         return Err(fail(format!("{name}: a key script is at most {MAX_SCRIPT_BYTES} bytes")));
     }
     String::from_utf8(bytes).map_err(|e| fail(format!("{name}: not UTF-8 text: {e}")))
-}
-
-/// Writes to standard output; a closed pipe is an error, not a panic.
-fn stdout(text: &str) -> CliResult {
-    let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes()).and_then(|()| out.flush()).map_err(|e| fail(format!("standard output: {e}")))
 }
 
 pub fn run(args: &Args) -> CliResult {

@@ -36,7 +36,7 @@ pub fn run(args: &Args) -> CliResult {
     let out = scene.with_result(&eq.state, Some(&eq.report)).to_json();
     match &args.out {
         Some(path) => write_atomic(path, out.as_bytes())?,
-        None => print!("{out}"),
+        None => super::stdout(&out)?,
     }
     Ok(())
 }
