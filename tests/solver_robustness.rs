@@ -1025,3 +1025,51 @@ fn a_long_cantilever_dragged_sideways_never_stalls_at_the_round_off_floor() {
         state = eq.state;
     }
 }
+
+/// A far one-step drag of a stiff, slender cantilever reaches the
+/// equilibrium the same drag made in ten steps reaches (the reviewer's
+/// fuzzed scene 1446: 184 segments of 32, EA / EI near 16, its end moved
+/// 0.6% of its length toward the clamp and 1.9 down). There, far from
+/// equilibrium, the line search had halved a step to 2^-34 and found the
+/// energy 5e-14 higher: a line search that took the energy's round-off
+/// floor for every step called that flat and accepted it on a residual
+/// "decrease" of 7e-15 relative, noise, so the sub-step was not cut and
+/// Newton went on to another stable branch, 1.15% higher in energy. The
+/// floor now widens the slack only for the full step near convergence.
+/// (Which branch a one-step drag finds is fragile: with the points at
+/// exactly `i h` rather than summed, the old and new line searches both
+/// find the higher one.)
+#[test]
+fn a_far_one_step_drag_stays_on_the_continuous_path() {
+    let (n, h) = (184, 32.026434738270154);
+    let mut x = 0.0;
+    let mut pts = Vec::new();
+    for _ in 0..n {
+        pts.push(Point::new(x, 0.0));
+        x += h;
+    }
+    let curve = Curve::new(pts, false).unwrap();
+    let mat = Material { e: 2.272923385342123e2, g: 1.4002779845104595e2, a: 6.984679449328947e-2, i: 1.0, theory: flexcurve::model::Theory::EulerBernoulli };
+    let (tx, ty) = (5857.204366694086, -1.8673132201984628);
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    let rest = State::rest(&curve);
+    let mut one = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+    cons.set(n - 1, Dof::X, tx);
+    cons.set(n - 1, Dof::Y, ty);
+    let far = one.solve(step(&rest, &cons)).expect("the one-step drag converges");
+    let mut ten = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+    let mut state = rest.clone();
+    let end = rest.point(n - 1);
+    for k in 1..=10 {
+        let s = k as f64 / 10.0;
+        cons.set(n - 1, Dof::X, end.x + s * (tx - end.x));
+        cons.set(n - 1, Dof::Y, end.y + s * (ty - end.y));
+        state = ten.solve(step(&state, &cons)).expect("a small step converges").state;
+    }
+    let reference = ten.strain_energy(state.as_slice());
+    let got = one.strain_energy(far.state.as_slice());
+    assert!((got - reference).abs() <= 1e-8 * reference, "energy {got:e} against the continuous path's {reference:e}");
+    let apart = (0..n).map(|v| (far.state.point(v) - state.point(v)).norm()).fold(0.0, f64::max);
+    assert!(apart <= 1e-6 * curve.length(), "{apart:e} apart");
+}

@@ -1529,9 +1529,16 @@ impl Solver {
             // Backtracking line search (Armijo) on the potential energy; the
             // full step's assembly is kept for the next iteration.
             let slope: f64 = r.iter().zip(step.iter()).map(|(a, b)| a * b).sum();
-            // (two energies compared, each rounded up to its floor, the sums
-            // over the elements besides)
-            let slack = 1e-13 * (res.potential.abs() + energy.abs()) + 2.0 * energy_floor + 1e-300;
+            // Energy flat to round-off: within a relative slack; for the full
+            // step near convergence, also within the energy's floor (two
+            // energies compared, each rounded up to it). (Only there: on
+            // shortened steps far from equilibrium the floor let noise-level
+            // "decreases" of the residual through, which a reviewer's fuzzing
+            // found masking a line search failure that should have cut the
+            // sub-step, and the solve converged to a branch 1% higher in
+            // energy than the continuous path's.)
+            let slack = 1e-13 * (res.potential.abs() + energy.abs()) + 1e-300;
+            let full_slack = slack + if res.near { 2.0 * energy_floor } else { 0.0 };
             let mut alpha = 1.0;
             let mut accepted = false;
             for attempt in 0..40 {
@@ -1549,7 +1556,7 @@ impl Solver {
                     break;
                 }
                 // Energy flat to round-off: judge the step by the residual.
-                if p.is_finite() && p <= res.potential + slack {
+                if p.is_finite() && p <= res.potential + if full { full_slack } else { slack } {
                     let e = if full { e } else { self.assemble(&trial, true) };
                     let rt = self.residual(e, &trial, f, fixed, &mut work);
                     if rt.max_abs < (1.0 - 1e-4 * alpha) * res.max_abs {
