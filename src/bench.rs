@@ -81,6 +81,17 @@ pub fn case(n: usize, closed: bool) -> (Curve, Constraints, usize) {
     }
 }
 
+/// Prescribes the next drag step of a case on the dragged vertex `v`: half a
+/// segment from where it is in `state`, up on the open curve, outward on the
+/// circle.
+pub fn drag_step(cons: &mut Constraints, state: &State, v: usize, closed: bool) {
+    let p = state.point(v);
+    let dir = if closed { p.coords.normalize() } else { nalgebra::Vector2::new(0.0, 1.0) };
+    let target = p + 0.5 * dir;
+    cons.set(v, Dof::X, target.x);
+    cons.set(v, Dof::Y, target.y);
+}
+
 /// Times `steps` drag steps of half a segment each on one case.
 pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveError> {
     let (curve, mut cons, v) = case(n, closed);
@@ -94,11 +105,7 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
     let mut probe = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear)?;
     let (mut fs, mut cfs, mut ratios, mut chain_ratios) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     for k in 0..=steps {
-        let p = state.point(v);
-        let dir = if closed { p.coords.normalize() } else { nalgebra::Vector2::new(0.0, 1.0) };
-        let target = p + 0.5 * dir;
-        cons.set(v, Dof::X, target.x);
-        cons.set(v, Dof::Y, target.y);
+        drag_step(&mut cons, &state, v, closed);
         let t0 = Instant::now();
         let eq = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] })?;
         let dt = t0.elapsed();
@@ -124,12 +131,8 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
         asm.push(t0.elapsed());
     }
     // faer's on the tangent at the last equilibrium.
-    let mut k = probe.tangent(state.as_slice());
-    let fixed = cons.fixed_mask(n);
-    let scale = k.max_diag();
-    k.apply_dirichlet(&fixed, scale);
-    let rhs: Vec<f64> = (0..3 * n).map(|i| if fixed[i] { 0.0 } else { 1e-3 * ((i % 7) as f64 - 3.0) }).collect();
-    let faer_fs = faer_factor_solve(&k, &rhs, steps.max(3));
+    let (k, fixed) = masked_tangent(&mut probe, &state, &cons);
+    let faer_fs = faer_factor_solve(&k, &probe_rhs(&fixed), steps.max(3));
     Ok(DragFigures {
         vertices: n,
         closed,
@@ -152,37 +155,51 @@ pub fn drag(n: usize, closed: bool, steps: usize) -> Result<DragFigures, SolveEr
 /// Newton iteration masks it (each timed on its second run: the first
 /// allocates the factor's storage, which a Newton iteration reuses).
 fn bare_factor_solves(probe: &mut Solver, state: &State, cons: &Constraints, closed: bool) -> Result<(Duration, Duration), SolveError> {
-    let n = probe.vertex_count();
-    let mut k = probe.tangent(state.as_slice());
-    let fixed = cons.fixed_mask(n);
-    let scale = k.max_diag();
-    k.apply_dirichlet(&fixed, scale);
-    let rhs: Vec<f64> = (0..3 * n).map(|i| if fixed[i] { 0.0 } else { 1e-3 * ((i % 7) as f64 - 3.0) }).collect();
+    let (k, fixed) = masked_tangent(probe, state, cons);
     let mut factor = Factor::default();
-    let mut block = Duration::ZERO;
-    for _ in 0..2 {
-        let mut x = rhs.clone();
-        let t0 = Instant::now();
+    let block = second_run(&probe_rhs(&fixed), |x| {
         factor.factor(&k).map_err(|e| SolveError::Singular { vertex: e.vertex })?;
-        factor.solve_in_place(&mut x);
-        block = t0.elapsed();
-        std::hint::black_box(&x);
-    }
+        factor.solve_in_place(x);
+        Ok(())
+    })?;
     let kc = probe.chain_tangent(state.as_slice());
     let (zfixed, _) = crate::solver::chain::chain_mask(&fixed, closed);
-    let zrhs: Vec<f64> = (0..3 * n).map(|i| if zfixed[i] { 0.0 } else { 1e-3 * ((i % 7) as f64 - 3.0) }).collect();
     let scale = kc.max_diag();
     let mut chain = ChainFactor::default();
-    let mut chained = Duration::ZERO;
-    for _ in 0..2 {
-        let mut x = zrhs.clone();
-        let t0 = Instant::now();
+    let chained = second_run(&probe_rhs(&zfixed), |x| {
         chain.factor_masked(&kc, &zfixed, scale).map_err(|_| SolveError::Singular { vertex: 0 })?;
-        chain.solve_in_place(&mut x);
-        chained = t0.elapsed();
+        chain.solve_in_place(x);
+        Ok(())
+    })?;
+    Ok((block, chained))
+}
+
+/// The absolute tangent at `state` with the dofs `cons` prescribes replaced
+/// by a scaled identity, and that mask.
+fn masked_tangent(probe: &mut Solver, state: &State, cons: &Constraints) -> (crate::solver::blocks::BlockTridiag, Vec<bool>) {
+    let mut k = probe.tangent(state.as_slice());
+    let fixed = cons.fixed_mask(probe.vertex_count());
+    let scale = k.max_diag();
+    k.apply_dirichlet(&fixed, scale);
+    (k, fixed)
+}
+
+/// A right-hand side for the bare solves: small, varied, zero where `mask`.
+fn probe_rhs(mask: &[bool]) -> Vec<f64> {
+    (0..mask.len()).map(|i| if mask[i] { 0.0 } else { 1e-3 * ((i % 7) as f64 - 3.0) }).collect()
+}
+
+/// The time of `factor_solve` on a copy of `rhs` at its second run.
+fn second_run(rhs: &[f64], mut factor_solve: impl FnMut(&mut [f64]) -> Result<(), SolveError>) -> Result<Duration, SolveError> {
+    let mut took = Duration::ZERO;
+    for _ in 0..2 {
+        let mut x = rhs.to_vec();
+        let t0 = Instant::now();
+        factor_solve(&mut x)?;
+        took = t0.elapsed();
         std::hint::black_box(&x);
     }
-    Ok((block, chained))
+    Ok(took)
 }
 
 /// faer's general sparse Cholesky (ordering, symbolic and numeric

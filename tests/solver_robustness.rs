@@ -1017,9 +1017,7 @@ fn a_long_cantilever_dragged_sideways_never_stalls_at_the_round_off_floor() {
     let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
     let mut state = State::rest(&curve);
     for k in 0..30 {
-        let p = state.point(v);
-        cons.set(v, Dof::X, p.x);
-        cons.set(v, Dof::Y, p.y + 0.5);
+        flexcurve::bench::drag_step(&mut cons, &state, v, false);
         let eq = solver.solve(step(&state, &cons)).expect("a drag step converges");
         assert!(eq.report.iterations <= 3 && eq.report.residual < 1e-12, "step {k}: {:?}", eq.report);
         state = eq.state;

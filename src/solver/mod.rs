@@ -563,7 +563,7 @@ impl Solver {
             let e = &self.elements[open];
             let q0 = &self.rest_local[open];
             let lq = local_q(q0, q, a, b);
-            let ev = element::evaluate_core(self.model, e, &element::core_of(&lq), &element::core_of(q0));
+            let ev = evaluate_local(self.model, e, q0, &lq);
             energy += ev.energy;
             floor += evaluation_floor(e, &lq, &ev);
             for k in 0..3 {
@@ -1955,7 +1955,7 @@ fn assemble_run(
     for (la, (e, q0)) in elements.iter().zip(rest_local).enumerate() {
         let (a, b) = (first + la, first + la + 1);
         let lq = local_q(q0, ctx.q, a, b);
-        let ev = element::evaluate_core(ctx.model, e, &element::core_of(&lq), &element::core_of(q0));
+        let ev = evaluate_local(ctx.model, e, q0, &lq);
         out.energy += ev.energy;
         out.energy_floor += evaluation_floor(e, &lq, &ev);
         let lb = la + 1;
@@ -2059,7 +2059,14 @@ fn evaluation_floor(e: &ElementRest, lq: &[f64; 6], ev: &element::CoreEvaluation
 /// displacements `u` (its rest unknowns `q0`, see [`local_q`]).
 #[inline(always)]
 fn evaluate_at(model: ModelKind, e: &ElementRest, q0: &[f64; 6], u: &[f64], a: usize, b: usize) -> element::CoreEvaluation {
-    element::evaluate_core(model, e, &element::core_of(&local_q(q0, u, a, b)), &element::core_of(q0))
+    evaluate_local(model, e, q0, &local_q(q0, u, a, b))
+}
+
+/// [`evaluate_at`] from the element's unknowns `lq` already taken (see
+/// [`local_q`]), for an assembly that also reads them.
+#[inline(always)]
+fn evaluate_local(model: ModelKind, e: &ElementRest, q0: &[f64; 6], lq: &[f64; 6]) -> element::CoreEvaluation {
+    element::evaluate_core(model, e, &element::core_of(lq), &element::core_of(q0))
 }
 
 /// Whether two vectors hold the same bits (a cache test: one pass that
@@ -2103,11 +2110,7 @@ mod tests {
             let mut solver = Solver::new(&curve, &crate::model::Material::default(), ModelKind::Nonlinear).unwrap();
             let mut state = State::rest(&curve);
             for _ in 0..12 {
-                let p = state.point(v);
-                let dir = if closed { p.coords.normalize() } else { nalgebra::Vector2::new(0.0, 1.0) };
-                let target = p + 0.5 * dir;
-                cons.set(v, Dof::X, target.x);
-                cons.set(v, Dof::Y, target.y);
+                crate::bench::drag_step(&mut cons, &state, v, closed);
                 state = solver.solve(Step { from: &state, from_loads: &[], constraints: &cons, loads: &[] }).unwrap().state;
             }
             let u = solver.displacements(state.as_slice());
