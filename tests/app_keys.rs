@@ -479,3 +479,27 @@ fn under_the_linear_model_the_status_length_measures_the_drawn_rod() {
     assert!((shown - geometric).abs() < 1e-4, "shown {shown}, geometric {geometric}");
     assert!((linearised - geometric).abs() > 1e-2, "the check can tell them apart: {linearised} vs {geometric}");
 }
+
+#[test]
+fn the_status_rows_fit_narrow_terminals_and_keep_the_solve_figures() {
+    // At 70 columns the solve row used to be cut at its end, losing the
+    // iterations and the residual; now each row takes the longest of its
+    // forms that fits, and the last solve's figures stay to the narrowest.
+    let mut a = default_app();
+    drive(&mut a, keys("kkk"));
+    let full = a.solve_status();
+    assert!(full.contains("euler-bernoulli") && full.contains("(rest 195"), "{full}");
+    for width in 30..=120 {
+        let s = a.solve_status_within(width);
+        assert!(s.chars().count() <= width, "{width}: {s:?}");
+        assert!(s.contains(" it · res "), "{width}: {s:?}");
+        if width >= full.chars().count() {
+            assert_eq!(s, full);
+        }
+        let v = a.vertex_status_within(width);
+        assert!(v.chars().count() <= width, "{width}: {v:?}");
+        assert!(v.contains("39/39") || v.contains("vertex 39 of 0-39"), "{width}: {v:?}");
+        assert!(v.contains("x y"), "{width}: {v:?}");
+    }
+    assert_eq!(a.solve_status_within(70).split(" · ").next(), Some("nonlinear"), "the model stays at 70 columns");
+}

@@ -182,54 +182,77 @@ impl App {
 
     /// The status row about the selected vertex.
     pub fn vertex_status(&self) -> String {
+        self.vertex_status_within(usize::MAX)
+    }
+
+    /// [`App::vertex_status`] in at most `width` columns where it can be:
+    /// shorter words first, then the rotation and the moment dropped, so
+    /// that a narrow terminal keeps which vertex is selected, its pins and
+    /// where it is.
+    pub fn vertex_status_within(&self, width: usize) -> String {
         let v = self.selected;
         let n = self.problem.curve.vertex_count();
         let (x, y, t) = self.pins_of(v);
-        let mut pins: Vec<&str> = Vec::new();
-        if x {
-            pins.push("x");
-        }
-        if y {
-            pins.push("y");
-        }
-        if t {
-            pins.push("θ");
-        }
+        let pins: Vec<&str> = [(x, "x"), (y, "y"), (t, "θ")].into_iter().filter(|p| p.0).map(|p| p.1).collect();
         let pins = if pins.is_empty() { "none".to_string() } else { pins.join(" ") };
         let p = self.state.point(v);
-        let mut s = format!(
-            "vertex {v} of 0-{}  pins: {pins}  at ({}, {})  θ {}°",
-            n - 1,
-            round(p.x, 3),
-            round(p.y, 3),
-            round(self.state.theta(v).to_degrees(), 1)
-        );
+        let at = format!("({}, {})", round(p.x, 3), round(p.y, 3));
+        let theta = format!("θ {}°", round(self.state.theta(v).to_degrees(), 1));
         let m = self.moment_at(v);
-        if m != 0.0 {
-            s += &format!("  moment {}", round(m, 4));
-        }
-        s
+        let moment = if m != 0.0 { format!("  moment {}", round(m, 4)) } else { String::new() };
+        fit(
+            width,
+            [
+                format!("vertex {v} of 0-{}  pins: {pins}  at {at}  {theta}{moment}", n - 1),
+                format!("v {v}/{}  pins {pins}  {at}  {theta}{moment}", n - 1),
+                format!("v {v}/{}  pins {pins}  {at}  {theta}", n - 1),
+                format!("v {v}/{} {pins} {at}", n - 1),
+            ],
+        )
     }
 
     /// The status row about the model and the last solve.
     pub fn solve_status(&self) -> String {
+        self.solve_status_within(usize::MAX)
+    }
+
+    /// [`App::solve_status`] in at most `width` columns where it can be:
+    /// shorter words first, then the rest length, the theory and the model
+    /// dropped, so that a narrow terminal keeps the last solve's figures.
+    pub fn solve_status_within(&self, width: usize) -> String {
         let model = self.problem.model.name();
-        let theory = self.problem.material.theory.name();
+        let theory = self.problem.material.theory;
+        let short_theory = match theory {
+            crate::model::Theory::EulerBernoulli => "e-b",
+            crate::model::Theory::Timoshenko => "timo",
+        };
         // The rod's length, bows of bent segments included: what the
         // nonlinear model keeps (the chords' polyline is shorter where the
         // rod bends).
         let length = self.rod_length.map_or_else(|| "?".to_string(), |l| round(l, 4));
-        let mut s = format!("{model} · {theory} · length {length} (rest {})", round(self.problem.curve.length(), 4));
-        match &self.report {
+        let rest = round(self.problem.curve.length(), 4);
+        let solve = match &self.report {
             Some(r) => {
-                s += &format!(" · {} it · res {}", r.iterations, self.residual_text(r.residual));
+                let mut s = format!(" · {} it · res {}", r.iterations, self.residual_text(r.residual));
                 if let (true, Some(info)) = (self.show_timing, &self.last_solve) {
                     s += &format!(" · {:.1} ms", info.elapsed.as_secs_f64() * 1e3);
                 }
+                s
             }
-            None => s += " · not solved",
-        }
-        s
+            None => " · not solved".to_string(),
+        };
+        let last = solve.trim_start_matches(" · ").to_string();
+        fit(
+            width,
+            [
+                format!("{model} · {} · length {length} (rest {rest}){solve}", theory.name()),
+                format!("{model} · {short_theory} · len {length} (rest {rest}){solve}"),
+                format!("{model} · {short_theory} · len {length}{solve}"),
+                format!("{model} · len {length}{solve}"),
+                format!("len {length}{solve}"),
+                last,
+            ],
+        )
     }
 
     /// Residuals below 1e-8 vary in their last digits across platforms, so
@@ -357,6 +380,18 @@ impl App {
 }
 
 /// A float rounded to `digits` decimals for display, without "-0".
+/// The first of `variants` (longest first) that fits in `width` columns,
+/// else the last.
+fn fit<const N: usize>(width: usize, variants: [String; N]) -> String {
+    let mut variants = variants.into_iter().peekable();
+    while let Some(v) = variants.next() {
+        if variants.peek().is_none() || v.chars().count() <= width {
+            return v;
+        }
+    }
+    String::new()
+}
+
 fn round(v: f64, digits: usize) -> String {
     let s = format!("{v:.digits$}");
     if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') { s[1..].to_string() } else { s }
@@ -413,8 +448,9 @@ impl Widget for &App {
         }
         let row = |i: u16, n: u16| Rect::new(area.x, area.y + area.height - status_rows + i, area.width, n);
         let dim = self.style(Color::Gray);
-        Paragraph::new(self.vertex_status()).style(dim).render(row(0, 1), buf);
-        Paragraph::new(self.solve_status()).style(dim).render(row(1, 1), buf);
+        let width = usize::from(area.width);
+        Paragraph::new(self.vertex_status_within(width)).style(dim).render(row(0, 1), buf);
+        Paragraph::new(self.solve_status_within(width)).style(dim).render(row(1, 1), buf);
         Paragraph::new(bottom).wrap(Wrap { trim: false }).render(row(2, rows), buf);
         if let Mode::Help { scroll } = self.mode {
             self.draw_help(canvas, scroll, buf);
