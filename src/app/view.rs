@@ -217,8 +217,8 @@ impl App {
     }
 
     /// [`App::solve_status`] in at most `width` columns where it can be:
-    /// shorter words first, then the rest length, the theory and the model
-    /// dropped, so that a narrow terminal keeps the last solve's figures.
+    /// a shorter word for the length, then the rest length dropped, the
+    /// theory's name shortened, the theory and the model dropped, so that a narrow terminal keeps the last solve's figures.
     pub fn solve_status_within(&self, width: usize) -> String {
         let model = self.problem.model.name();
         let theory = self.problem.material.theory;
@@ -246,7 +246,8 @@ impl App {
             width,
             [
                 format!("{model} · {} · length {length} (rest {rest}){solve}", theory.name()),
-                format!("{model} · {short_theory} · len {length} (rest {rest}){solve}"),
+                format!("{model} · {} · len {length} (rest {rest}){solve}", theory.name()),
+                format!("{model} · {} · len {length}{solve}", theory.name()),
                 format!("{model} · {short_theory} · len {length}{solve}"),
                 format!("{model} · len {length}{solve}"),
                 format!("len {length}{solve}"),
