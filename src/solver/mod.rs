@@ -565,7 +565,7 @@ impl Solver {
             let lq = local_q(q0, q, a, b);
             let ev = evaluate_local(self.model, e, q0, &lq);
             energy += ev.energy;
-            floor += evaluation_floor(e, &lq, &ev);
+            floor += evaluation_floor(&lq, &ev);
             for k in 0..3 {
                 let (ga, gb) = (ev.grad_at(k), ev.grad_at(3 + k));
                 self.grad[3 * a + k] += ga;
@@ -1957,7 +1957,7 @@ fn assemble_run(
         let lq = local_q(q0, ctx.q, a, b);
         let ev = evaluate_local(ctx.model, e, q0, &lq);
         out.energy += ev.energy;
-        out.energy_floor += evaluation_floor(e, &lq, &ev);
+        out.energy_floor += evaluation_floor(&lq, &ev);
         let lb = la + 1;
         let inside = lb < cdiag.len();
         let ga: [f64; 3] = std::array::from_fn(|k| ev.grad_at(k));
@@ -2041,16 +2041,17 @@ fn local_q(q0: &[f64; 6], u: &[f64], a: usize, b: usize) -> [f64; 6] {
 
 /// How far rounding can move one element's computed energy, over `eps`: its
 /// inputs' rounding (`eps` times their magnitude: the chord's components,
-/// and each relative rotation `theta - (phi - phi0)`, whose angles are up to
-/// `|theta| + pi + |phi0|`) times the energy's derivative in them, plus the
+/// and each relative rotation `theta - alpha`, the chord's turn `alpha`
+/// from its rest angle being in `(-pi, pi]`, so up to `|theta| + pi`) times
+/// the energy's derivative in them, plus the
 /// energy's own. (A bound, not an estimate. Measured on the benchmark's
 /// cantilever of 1,000 unit segments dragged 6 sideways: rounding moves its
 /// energy of 6e-7 by 4e-19, and the line search's differences of two such
 /// energies by up to 1.3e-18, where a relative slack of 1e-13 allows 1.3e-19;
 /// this floor is 9e-17.)
 #[inline(always)]
-fn evaluation_floor(e: &ElementRest, lq: &[f64; 6], ev: &element::CoreEvaluation) -> f64 {
-    let turn = std::f64::consts::PI + e.phi0.abs();
+fn evaluation_floor(lq: &[f64; 6], ev: &element::CoreEvaluation) -> f64 {
+    let turn = std::f64::consts::PI;
     let g = &ev.grad;
     g[0].abs() * (lq[2].abs() + turn) + g[1].abs() * lq[3].abs() + g[2].abs() * lq[4].abs() + g[3].abs() * (lq[5].abs() + turn) + ev.energy.abs()
 }
