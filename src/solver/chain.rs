@@ -569,6 +569,17 @@ impl Layout {
     }
 }
 
+/// A step's right-hand side in chain coordinates: `b0` (`-(T^T r)`), `y0`
+/// the same moved by the prescribed rotations with the held dofs zeroed
+/// (to be solved), the released rotation's entry of it before that and the
+/// base's.
+struct RightHandSide {
+    b0: Vec<f64>,
+    y0: Vec<f64>,
+    b_z: f64,
+    b_base: [f64; 2],
+}
+
 /// Everything of one factorisation that does not depend on the right-hand
 /// side: the responses `Y = K^-1 K_NR` and `Z = K^-1 C_N^T` to the rows of
 /// the [`Layout`] it was made with (the solve's current one), and the dense
@@ -600,11 +611,18 @@ impl ChainSolve {
     /// constraint rows, a singular factor or border), so that the caller
     /// falls back to the plain elimination.
     pub fn step(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>, fixed: &[bool], dq: &mut [f64]) -> Option<usize> {
-        let negative = self.prepare(krel, fixed, Pivots::True)?;
+        // The right-hand side is solved with the factor's columns, in the
+        // same pass (one column alone is a chain of dependent operations:
+        // solved apart it costs nearly what two together do).
+        self.set_layout(fixed, krel.corner.is_some())?;
+        let mut rhs = self.right_hand_side(krel, r, g);
+        let negative = self.prepare_with(krel, fixed, Pivots::True, Some(&mut rhs.y0))?;
         if negative > 0 {
+            self.pool.push(rhs.y0);
+            self.b0 = rhs.b0;
             return Some(negative);
         }
-        self.solve_prepared(krel, r, g, dq, false)
+        self.solve_prepared_from(krel, rhs, g, dq, false)
     }
 
     /// A modified Newton step for an indefinite tangent: [`ChainSolve::step`]
@@ -731,6 +749,22 @@ impl ChainSolve {
     /// returns the inertia of the tangent on the free dofs (a prepared factor
     /// is kept only when it is zero).
     fn prepare(&mut self, krel: &ChainTangent, fixed: &[bool], pivots: Pivots) -> Option<usize> {
+        self.prepare_with(krel, fixed, pivots, None)
+    }
+
+    /// Makes the layout that of the mask `fixed` (kept while the mask
+    /// stays); `None` past [`MAX_ROWS`] rows.
+    fn set_layout(&mut self, fixed: &[bool], closed: bool) -> Option<()> {
+        if !self.layout.as_ref().is_some_and(|l| l.closed == closed && l.fixed == fixed) {
+            self.layout = None;
+            self.layout = Some(Layout::new(fixed, closed)?);
+        }
+        Some(())
+    }
+
+    /// [`ChainSolve::prepare`], solving `extra` (in place) with the factor
+    /// too, in the pass that solves for its columns.
+    fn prepare_with(&mut self, krel: &ChainTangent, fixed: &[bool], pivots: Pivots, extra: Option<&mut Vec<f64>>) -> Option<usize> {
         let n = krel.n();
         let closed = krel.corner.is_some();
         let n3 = 3 * n;
@@ -738,10 +772,7 @@ impl ChainSolve {
             self.pool.extend(old.ycol);
             self.pool.extend(old.zcols.into_iter().flatten());
         }
-        if !self.layout.as_ref().is_some_and(|l| l.closed == closed && l.fixed == fixed) {
-            self.layout = None;
-            self.layout = Some(Layout::new(fixed, closed)?);
-        }
+        self.set_layout(fixed, closed)?;
         let layout = self.layout.as_ref().expect("a layout for the mask");
         let (rows, zfixed, released) = (&layout.rows, &layout.zfixed, layout.released);
         // The released rotation's column of the tangent (off its own row).
@@ -783,6 +814,7 @@ impl ChainSolve {
         }
         {
             let mut views: Vec<&mut [f64]> = cols.iter_mut().map(|c| c.as_mut_slice()).collect();
+            views.extend(extra.map(|x| x.as_mut_slice()));
             self.factor.solve_many(&mut views);
         }
         let mut cols = cols.into_iter();
@@ -870,32 +902,22 @@ impl ChainSolve {
 
     /// The step for one right-hand side from the prepared factor.
     fn solve_prepared(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>, dq: &mut [f64], refine: bool) -> Option<usize> {
+        self.layout.as_ref()?;
+        let mut rhs = self.right_hand_side(krel, r, g);
+        self.factor.solve_in_place(&mut rhs.y0);
+        self.solve_prepared_from(krel, rhs, g, dq, refine)
+    }
+
+    /// The right-hand side of the step for the residual `r` and the
+    /// prescribed increments `g` in the current layout, unsolved.
+    fn right_hand_side(&mut self, krel: &ChainTangent, r: &[f64], g: Option<&[f64]>) -> RightHandSide {
         let n = krel.n();
         let n3 = 3 * n;
         let mut y0 = column(&mut self.pool, n3);
-        let mut rho = column(&mut self.pool, n3);
         let mut b0 = std::mem::take(&mut self.b0);
-        let (p, layout) = (self.prepared.as_ref()?, self.layout.as_ref()?);
-        let Layout { fixed, rows, zheld, turned, held, released, .. } = layout;
-        let Prepared { kcol, knz, ycol, zcols, nr, d, eig, .. } = p;
-        let (fixed, released, nr) = (fixed.as_slice(), *released, *nr);
-        let size = nr + rows.len();
-        let nc = rows.len();
-        let factor = &self.factor;
+        let layout = self.layout.as_ref().expect("a layout for the mask");
+        let Layout { fixed, zheld, turned, released, .. } = layout;
         let g_at = |i: usize| g.map_or(0.0, |g| if fixed[i] { g[i] } else { 0.0 });
-        let clear_fixed = |x: &mut [f64]| {
-            for &i in zheld {
-                x[i] = 0.0;
-            }
-        };
-        let solve = |mut x: Vec<f64>| -> Vec<f64> {
-            clear_fixed(&mut x);
-            factor.solve_in_place(&mut x);
-            x
-        };
-        // The rows' prescribed increments.
-        let gr: Vec<f64> = rows.iter().map(|row| if row.base { g_at(3 * row.upto + row.comp) } else { 0.0 }).collect();
-
         // Right-hand side -(T^T r): rotations' residual as it is; a chord's,
         // the forces on every vertex past it; the base's, all of them.
         // (the last vertex's chord moves no vertex: its entries are zero)
@@ -917,8 +939,39 @@ impl ChainSolve {
             }
         }
         let b_z = released.map_or(0.0, |z| y0[z]);
-        clear_fixed(&mut y0);
-        factor.solve_in_place(&mut y0);
+        for &i in zheld {
+            y0[i] = 0.0;
+        }
+        RightHandSide { b0, y0, b_z, b_base }
+    }
+
+    /// The step from the right-hand side `rhs` whose `y0` the prepared
+    /// factor has solved.
+    fn solve_prepared_from(&mut self, krel: &ChainTangent, rhs: RightHandSide, g: Option<&[f64]>, dq: &mut [f64], refine: bool) -> Option<usize> {
+        let n = krel.n();
+        let n3 = 3 * n;
+        let RightHandSide { b0, y0, b_z, b_base } = rhs;
+        let mut rho = column(&mut self.pool, n3);
+        let (p, layout) = (self.prepared.as_ref()?, self.layout.as_ref()?);
+        let Layout { fixed, rows, zheld, turned, held, released, .. } = layout;
+        let Prepared { kcol, knz, ycol, zcols, nr, d, eig, .. } = p;
+        let (fixed, released, nr) = (fixed.as_slice(), *released, *nr);
+        let size = nr + rows.len();
+        let nc = rows.len();
+        let factor = &self.factor;
+        let g_at = |i: usize| g.map_or(0.0, |g| if fixed[i] { g[i] } else { 0.0 });
+        let clear_fixed = |x: &mut [f64]| {
+            for &i in zheld {
+                x[i] = 0.0;
+            }
+        };
+        let solve = |mut x: Vec<f64>| -> Vec<f64> {
+            clear_fixed(&mut x);
+            factor.solve_in_place(&mut x);
+            x
+        };
+        // The rows' prescribed increments.
+        let gr: Vec<f64> = rows.iter().map(|row| if row.base { g_at(3 * row.upto + row.comp) } else { 0.0 }).collect();
 
         // The bordered system solved from y0 = K^-1 b, for the released
         // rotation's right-hand side `b_z`, the base's `bb` and the rows'
@@ -1059,7 +1112,54 @@ impl ChainSolve {
 
 #[cfg(test)]
 mod tests {
-    use super::{ChainTangent, Row, Sym3, row_dots};
+    use super::{ChainSolve, ChainTangent, Row, Sym3, row_dots};
+
+    /// A step solves its right-hand side in the pass that solves the
+    /// factor's columns; the same right-hand side solved alone from the
+    /// same factor (as [`ChainSolve::step_again`] does) gives the same
+    /// bits. On open and closed curves, with a rotation held or released,
+    /// prescribed increments on positions and a rotation, and more rows
+    /// than columns of one pass would hold alike.
+    #[test]
+    fn a_right_hand_side_solved_with_the_columns_gives_the_bits_it_gives_alone() {
+        use crate::model::{Curve, Material, ModelKind, Point};
+        for (closed, hold_rotation, pins) in [(false, true, 1), (false, false, 3), (true, false, 2), (true, true, 6)] {
+            let n = 40;
+            let pts = (0..n)
+                .map(|i| {
+                    let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                    if closed { Point::new(6.0 * a.cos(), 6.0 * a.sin()) } else { Point::new(i as f64, 0.1 * (i % 3) as f64) }
+                })
+                .collect();
+            let curve = Curve::new(pts, closed).unwrap();
+            let mut solver = crate::solver::Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+            let mut q = crate::model::State::rest(&curve).as_slice().to_vec();
+            for (i, v) in q.iter_mut().enumerate() {
+                *v += 1e-3 * ((i * 7919 % 13) as f64 - 6.0);
+            }
+            let krel = solver.chain_tangent(&q);
+            let mut fixed = vec![false; 3 * n];
+            fixed[0] = true;
+            fixed[1] = true;
+            fixed[2] = hold_rotation;
+            for k in 1..=pins {
+                let v = k * (n - 1) / pins;
+                fixed[3 * v] = true;
+                fixed[3 * v + 1] = true;
+            }
+            fixed[3 * (n / 2) + 2] = true;
+            let r: Vec<f64> = (0..3 * n).map(|i| if fixed[i] { 0.0 } else { 1e-3 * ((i * 31 % 17) as f64 - 8.0) }).collect();
+            let g: Vec<f64> = (0..3 * n).map(|i| if fixed[i] { 1e-2 * ((i % 5) as f64 - 2.0) } else { 0.0 }).collect();
+            let mut chain = ChainSolve::default();
+            let (mut with, mut alone) = (vec![0.0; 3 * n], vec![0.0; 3 * n]);
+            assert_eq!(chain.step(&krel, &r, Some(&g), &fixed, &mut with), Some(0), "closed {closed}, pins {pins}");
+            assert_eq!(chain.step_again(&krel, &r, Some(&g), &fixed, &mut alone, false), Some(0));
+            assert!(with.iter().any(|&x| x != 0.0));
+            for i in 0..3 * n {
+                assert_eq!(with[i].to_bits(), alone[i].to_bits(), "closed {closed}, pins {pins}: dof {i}");
+            }
+        }
+    }
 
     /// A symmetric block's entries: `(i, j)` and `(j, i)` are one entry, a
     /// write shows in both, and the full matrix round-trips.
