@@ -1071,3 +1071,52 @@ fn a_far_one_step_drag_stays_on_the_continuous_path() {
     let apart = (0..n).map(|v| (far.state.point(v) - state.point(v)).norm()).fold(0.0, f64::max);
     assert!(apart <= 1e-6 * curve.length(), "{apart:e} apart");
 }
+
+/// Drag steps that continue a motion start from a second-order predictor:
+/// the tangent predictor plus the previous steps' nonlinear corrections
+/// (what Newton added to their predictors), extrapolated. On the
+/// benchmark's curves of 1,000 vertices (a soft cantilever dragged
+/// sideways, a ring pulled outward) the tangent predictor alone leaves a
+/// residual near 1e-9 and each step takes 3 iterations (the predictor and
+/// two Newton steps); corrected, most take 2. The equilibria are the same
+/// to the solver's tolerance, also when the drag turns and reverses (where
+/// no correction applies to the first step of the new direction).
+#[test]
+fn continued_drags_start_from_a_second_order_predictor() {
+    for closed in [false, true] {
+        let (curve, cons, v) = flexcurve::bench::case(1000, closed);
+        let run = |second_order: bool| {
+            let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+            solver.options.second_order_predictor = second_order;
+            let (mut cons, mut state) = (cons.clone(), State::rest(&curve));
+            let mut out = Vec::new();
+            for k in 0..24 {
+                // up (or outward) 12 steps, sideways 6, back 6
+                let p = state.point(v);
+                let dir = match k {
+                    0..12 if closed => p.coords.normalize(),
+                    0..12 => nalgebra::Vector2::new(0.0, 1.0),
+                    12..18 => nalgebra::Vector2::new(0.3, 0.3),
+                    _ => nalgebra::Vector2::new(-0.3, -0.3),
+                };
+                let target = p + 0.5 * dir;
+                cons.set(v, Dof::X, target.x);
+                cons.set(v, Dof::Y, target.y);
+                let eq = solver.solve(step(&state, &cons)).expect("a drag step converges");
+                out.push((eq.report.iterations, eq.state.clone()));
+                state = eq.state;
+            }
+            out
+        };
+        let (plain, corrected) = (run(false), run(true));
+        let count = |r: &[(usize, State)], from: usize, to: usize| r[from..to].iter().map(|s| s.0).sum::<usize>();
+        // the straight stretch, past its first three steps (no correction yet, then one)
+        let (a, b) = (count(&plain, 3, 12), count(&corrected, 3, 12));
+        assert!(b + 6 <= a, "closed {closed}: iterations {a} with the tangent predictor, {b} corrected");
+        for (k, ((_, x), (_, y))) in plain.iter().zip(&corrected).enumerate() {
+            let apart = (0..curve.vertex_count()).map(|i| (x.point(i) - y.point(i)).norm()).fold(0.0, f64::max);
+            assert!(apart <= 1e-7, "closed {closed}, step {k}: {apart:e} apart");
+        }
+        assert!(count(&corrected, 0, 24) < count(&plain, 0, 24));
+    }
+}

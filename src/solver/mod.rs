@@ -77,6 +77,11 @@ pub struct SolverOptions {
     /// iteration that led to its start (saving a factorisation per drag
     /// step) instead of factoring the tangent there.
     pub reuse_factor: bool,
+    /// Whether a sub-step's tangent predictor is corrected by the previous
+    /// sub-step's nonlinear correction (what Newton added to its predictor),
+    /// scaled to this increment, when it continues the same prescribed
+    /// motion from where that one ended (see [`Solver::substep`]).
+    pub second_order_predictor: bool,
 }
 
 impl Default for SolverOptions {
@@ -90,6 +95,7 @@ impl Default for SolverOptions {
             max_escapes: 20,
             split_saddles_from: SPLIT_SADDLES_FROM,
             reuse_factor: true,
+            second_order_predictor: true,
         }
     }
 }
@@ -232,6 +238,9 @@ pub struct Solver {
     /// Predictor steps left that are refined whatever the solve before
     /// them, and the next such stretch's length (see [`Solver::substep`]).
     refine_stretch: (u32, u32),
+    /// The latest sub-step's nonlinear correction, for the next one's
+    /// predictor ([`Solver::substep`]).
+    correction: Option<Correction>,
     floors: FloorCache,
     /// The latest Newton iteration's residual, left in `buffers.r`.
     residual_memo: Option<ResidualMemo>,
@@ -263,6 +272,35 @@ struct ResidualMemo {
     fixed: Vec<bool>,
     max_abs: f64,
     potential: f64,
+}
+
+/// Newton iterations within which a sub-step's correction is kept for the
+/// next one's predictor: more mean a path too nonlinear at this sub-step's
+/// size to extrapolate (measured on the paper's figure 3 script, keeping
+/// every correction: some of its solves took twice the iterations).
+const SMOOTH_NEWTON: usize = 3;
+
+/// What Newton added to sub-steps' tangent predictors, for the next
+/// sub-step's. Along a smooth path `q(t)` the tangent predictor of a step
+/// `h` misses by `q'' h^2 / 2`, a correction that changes little from one
+/// sub-step to the next: the next predictor adds it, extrapolated, and
+/// is then third-order. `corr` is the latest correction over the square
+/// of its increment's size `h` (zero on the mask's dofs) and `prev` the
+/// one before, with its `h`, if that sub-step led to this one's start in
+/// the same motion. They apply from the equilibrium the latest sub-step
+/// ended on (`end`, displacements), with the same mask and loads, to an
+/// increment along `dc` (the latest prescribed increment, on the mask's
+/// dofs, listed in `held`).
+#[derive(Clone, Debug)]
+struct Correction {
+    end: Vec<f64>,
+    fixed: Vec<bool>,
+    held: Vec<usize>,
+    loads: Vec<f64>,
+    dc: Vec<f64>,
+    h: f64,
+    corr: Vec<f64>,
+    prev: Option<(Vec<f64>, f64)>,
 }
 
 /// Round-off floors of vertices at the latest assembly's configuration
@@ -358,6 +396,7 @@ impl Solver {
             newton_iterations: 0,
             newton_cheap: false,
             refine_stretch: (0, 4),
+            correction: None,
             residual_memo: None,
             reuse_residual: true,
             shift_exponent: (SHIFT_EXPONENT_START, false),
@@ -1147,6 +1186,7 @@ impl Solver {
         let refine = self.newton_iterations > 1 || !self.newton_cheap || self.refine_stretch.0 > 0;
         let again = self.options.reuse_factor && self.chain.step_again(&self.krel, &r, Some(&dc), fixed, &mut rhs, refine) == Some(0);
         let chained = again || self.chain.step(&self.krel, &r, Some(&dc), fixed, &mut rhs) == Some(0);
+        let mut predicted: Option<(Vec<f64>, Vec<f64>, bool)> = None;
         let factored = chained || {
             // the plain elimination: rhs = -(r_f + K_fc dq_c)
             self.absolute_tangent();
@@ -1176,12 +1216,25 @@ impl Solver {
                 if self.model != ModelKind::Linear {
                     self.turn_with_chords(q, trial, fixed, &mut work);
                 }
+                // The first-order prediction and the increment, kept to
+                // measure this sub-step's correction; the previous one's
+                // added where it continues that one. (Not while the tangent
+                // predictor alone leaves Newton one iteration: there is
+                // nothing to gain, and on long curves the copies cost.)
+                let wanted = self.newton_iterations > 1 || self.correction.is_some();
+                if self.options.second_order_predictor && self.model != ModelKind::Linear && wanted {
+                    let first = self.pooled_copy(trial);
+                    let increment = self.pooled_copy(&dc);
+                    let continued = self.add_correction(q, trial, &increment, fixed, f);
+                    predicted = Some((first, increment, continued));
+                }
             }
         }
         self.buffers = Buffers { r, step: rhs, trial: dc, work };
         if trial.iter().any(|v| !v.is_finite()) {
             return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
         }
+        let escapes = report.escapes;
         self.newton_within(trial, fixed, f, report, budget)?;
         if again {
             let (left, next) = &mut self.refine_stretch;
@@ -1192,7 +1245,113 @@ impl Solver {
                 *next = (2 * *next).min(1024);
             }
         }
-        Ok(self.model == ModelKind::Linear || self.follows_continuously(q, trial))
+        let continuous = self.model == ModelKind::Linear || self.follows_continuously(q, trial);
+        // (a sub-step that jumped or left a saddle is not a smooth path's)
+        match predicted {
+            Some((first, increment, continued)) if continuous && report.escapes == escapes && self.newton_iterations <= SMOOTH_NEWTON => {
+                self.keep_correction(trial, first, increment, fixed, f, continued)
+            }
+            Some((first, increment, _)) => {
+                self.correction = None;
+                self.pool.extend([first, increment]);
+            }
+            None => {}
+        }
+        Ok(continuous)
+    }
+
+    /// Adds to the prediction `trial` from the equilibrium `q` the
+    /// correction of [`Correction`] for the increment `dc`, if the latest
+    /// sub-step ended at `q` with this mask and these loads and `dc`
+    /// continues its increment: nearly parallel (off it by at most a
+    /// tenth), `0 < s <= 2` times as long. With the correction before it,
+    /// the two are extrapolated linearly to this sub-step (each taken at
+    /// the middle of its increment). Returns whether it applied.
+    fn add_correction(&self, q: &[f64], trial: &mut [f64], dc: &[f64], fixed: &[bool], f: &[f64]) -> bool {
+        let Some(m) = &self.correction else { return false };
+        if m.fixed != fixed || !same_bits(&m.loads, f) || !same_bits(&m.end, q) {
+            return false;
+        }
+        let (mut dd, mut dp, mut pp) = (0.0f64, 0.0f64, 0.0f64);
+        for &i in &m.held {
+            dd += dc[i] * dc[i];
+            dp += dc[i] * m.dc[i];
+            pp += m.dc[i] * m.dc[i];
+        }
+        if !(pp > 0.0 && dd > 0.0) {
+            return false;
+        }
+        let ratio = dp / pp;
+        let off = (dd - 2.0 * ratio * dp + ratio * ratio * pp).max(0.0);
+        if !(ratio > 0.0 && ratio <= 2.0 && off <= 0.01 * dd) {
+            return false;
+        }
+        let h = ratio * m.h;
+        let h2 = h * h;
+        match &m.prev {
+            Some((before, h0)) => {
+                let w = (m.h + h) / (h0 + m.h);
+                for i in 0..trial.len() {
+                    if !fixed[i] {
+                        trial[i] += h2 * (m.corr[i] + w * (m.corr[i] - before[i]));
+                    }
+                }
+            }
+            None => {
+                for i in 0..trial.len() {
+                    if !fixed[i] {
+                        trial[i] += h2 * m.corr[i];
+                    }
+                }
+            }
+        }
+        true
+    }
+
+    /// Keeps what Newton added to the first-order prediction `first` to
+    /// reach the equilibrium `end`, for the next sub-step (see
+    /// [`Correction`]); `increment` is this sub-step's prescribed one, and
+    /// `continued` whether the latest correction applied to it.
+    fn keep_correction(&mut self, end: &[f64], mut first: Vec<f64>, increment: Vec<f64>, fixed: &[bool], f: &[f64], continued: bool) {
+        let mut m = self.correction.take().unwrap_or(Correction {
+            end: Vec::new(),
+            fixed: Vec::new(),
+            held: Vec::new(),
+            loads: Vec::new(),
+            dc: Vec::new(),
+            h: 0.0,
+            corr: Vec::new(),
+            prev: None,
+        });
+        if m.fixed != fixed {
+            m.fixed.clear();
+            m.fixed.extend_from_slice(fixed);
+            m.held = (0..fixed.len()).filter(|&i| fixed[i]).collect();
+        }
+        let h = m.held.iter().map(|&i| increment[i] * increment[i]).sum::<f64>().sqrt();
+        if !(h > 0.0) {
+            self.pool.extend([first, increment]);
+            return;
+        }
+        let scale = 1.0 / (h * h);
+        for i in 0..first.len() {
+            first[i] = if fixed[i] { 0.0 } else { (end[i] - first[i]) * scale };
+        }
+        m.end.clear();
+        m.end.extend_from_slice(end);
+        m.loads.clear();
+        m.loads.extend_from_slice(f);
+        let (old_corr, old_h) = (std::mem::replace(&mut m.corr, first), std::mem::replace(&mut m.h, h));
+        self.pool.push(std::mem::replace(&mut m.dc, increment));
+        if let Some((before, _)) = m.prev.take() {
+            self.pool.push(before);
+        }
+        if continued {
+            m.prev = Some((old_corr, old_h));
+        } else {
+            self.pool.push(old_corr);
+        }
+        self.correction = Some(m);
     }
 
     /// Corrects the free rotations of a linear prediction `trial` from `q`
