@@ -1120,3 +1120,41 @@ fn continued_drags_start_from_a_second_order_predictor() {
         assert!(count(&corrected, 0, 24) < count(&plain, 0, 24));
     }
 }
+
+/// Unknowns too large to resolve are refused by name, not solved to a
+/// "convergence" that rounding decides. A reviewer's state turned a vertex
+/// by 1e20 radians (an ulp of 16,384 radians): its residual of 21 was
+/// within the round-off floor the solver allows there, so the solve said
+/// converged. Also refused: a prescribed position past some 4.5e9
+/// segments, and a state whose vertices coincide (zero chords, whose
+/// forces are NaN: that one said converged at a residual of 0, as no
+/// comparison lets NaN be the largest). A rotation of a million radians
+/// (160,000 turns) still solves.
+#[test]
+fn unresolvable_or_degenerate_states_are_refused_by_name() {
+    let curve = straight(3, 0.5);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let mut c = Constraints::new();
+    clamp(&mut c, &curve, 0);
+    let turned = |t: f64| State::from_parts(&[Point::new(0.0, 0.0), Point::new(0.5, 0.0), Point::new(1.0, 0.0)], &[0.0, t, 0.0]).unwrap();
+    let err = solver.solve(step(&turned(1e20), &c)).unwrap_err();
+    assert!(matches!(&err, SolveError::Invalid(ModelError::Unresolvable { .. })), "{err:?}");
+    assert!(err.to_string().contains("the state's rotation of vertex 1 is 1e20"), "{err}");
+    // a million radians resolve to 1e-10: the rod relaxes to its straight rest
+    let eq = solver.solve(step(&turned(1e6), &c)).expect("a large but resolved rotation solves");
+    let k = (1e6 / TAU).round();
+    assert!((eq.state.theta(1) - k * TAU).abs() < 1e-8, "{}", eq.state.theta(1));
+    let mut far = c.clone();
+    far.set(2, Dof::X, 1e300);
+    let err = solver.solve(step(&State::rest(&curve), &far)).unwrap_err();
+    assert!(err.to_string().contains("the prescribed x of vertex 2 is 1e300"), "{err}");
+    let at_once = State::from_parts(&[Point::new(0.0, 0.0); 3], &[0.0; 3]).unwrap();
+    let err = solver.solve(step(&at_once, &Constraints::new())).unwrap_err();
+    assert!(matches!(err, SolveError::Invalid(ModelError::CoincidentState { from: 0, to: 1 })), "{err:?}");
+    // and the rest curve itself: a segment whose length overflows, one far
+    // from the origin against its length
+    let overflow = Curve::new(vec![Point::new(0.0, 0.0), Point::new(1e308, 0.0), Point::new(-1e308, 0.0)], false);
+    assert!(matches!(overflow, Err(ModelError::OverflowingSegment { segment: 0, .. })), "{overflow:?}");
+    let remote = Curve::new(vec![Point::new(1e12, 0.0), Point::new(1e12, 1.0)], false);
+    assert!(matches!(remote, Err(ModelError::Unresolvable { .. })), "{remote:?}");
+}

@@ -70,15 +70,32 @@ impl Curve {
             }
         }
         let curve = Curve { points, closed };
-        let scale = curve.bounding_size().max(f64::MIN_POSITIVE);
+        // (the largest coordinate's magnitude, which cannot overflow as the
+        // bounding box's size can)
+        let reach = curve.points.iter().map(|p| p.x.abs().max(p.y.abs())).fold(0.0, f64::max);
+        let scale = curve.bounding_size().min(2.0 * reach).max(f64::MIN_POSITIVE);
+        let mut shortest = f64::INFINITY;
         for (e, (a, b)) in curve.segments().enumerate() {
             let len = (curve.points[b] - curve.points[a]).norm();
+            if !len.is_finite() {
+                return Err(ModelError::OverflowingSegment { segment: e, from: a, to: b });
+            }
             if len <= 1e-12 * scale {
-                return Err(ModelError::ZeroLengthSegment { segment: e, from: a, to: b });
+                return Err(ModelError::ZeroLengthSegment { segment: e, from: a, to: b, length: len, size: scale });
+            }
+            shortest = shortest.min(len);
+        }
+        let limit = position_limit(shortest);
+        for (i, p) in curve.points.iter().enumerate() {
+            for (value, axis) in [(p.x, "x"), (p.y, "y")] {
+                if value.abs() > limit {
+                    return Err(ModelError::Unresolvable { what: format!("curve point {i}'s {axis}"), value, limit, why: POSITION_WHY });
+                }
             }
         }
         Ok(curve)
     }
+
 
     pub fn points(&self) -> &[Point] {
         &self.points
@@ -117,6 +134,47 @@ impl Curve {
         }
         (hi - lo).amax()
     }
+}
+
+/// How finely positions and rotations must resolve: a coordinate rounds at
+/// `eps` of its magnitude, and must round at most this fraction of the
+/// curve's shortest segment (a rotation: of a radian). Past that a solve
+/// cannot tell its residual from rounding, and would call any state
+/// converged (a reviewer's state turned by 1e20 radians "converged" at a
+/// residual of 21).
+pub const RESOLUTION: f64 = 1e-6;
+
+/// The largest coordinate magnitude that resolves a curve whose shortest
+/// segment is `shortest` (see [`RESOLUTION`]): about 4.5e9 segments.
+pub fn position_limit(shortest: f64) -> f64 {
+    RESOLUTION / f64::EPSILON * shortest
+}
+
+/// The largest rotation magnitude that resolves (see [`RESOLUTION`]):
+/// about 4.5e9 radians.
+pub const ROTATION_LIMIT: f64 = RESOLUTION / f64::EPSILON;
+
+const POSITION_WHY: &str = "(some 4.5e9 of its shortest segments) double precision cannot resolve the curve's segments";
+const ROTATION_WHY: &str = "radians double precision cannot resolve the rotations";
+
+/// Checks that every coordinate of `state` and value of `constraints`
+/// resolves a curve whose shortest segment is `shortest` (see
+/// [`RESOLUTION`]).
+pub fn check_resolution(state: &State, constraints: &Constraints, shortest: f64) -> Result<(), ModelError> {
+    let limit = position_limit(shortest);
+    let check = |value: f64, dof: usize, what: &dyn Fn() -> String| {
+        let (limit, why) = if dof == 2 { (ROTATION_LIMIT, ROTATION_WHY) } else { (limit, POSITION_WHY) };
+        if value.abs() > limit { Err(ModelError::Unresolvable { what: what(), value, limit, why }) } else { Ok(()) }
+    };
+    let names = ["x", "y", "rotation"];
+    for (i, &value) in state.as_slice().iter().enumerate() {
+        check(value, i % 3, &|| format!("the state's {} of vertex {}", names[i % 3], i / 3))?;
+    }
+    for c in constraints.iter() {
+        let i = c.index();
+        check(c.value, i % 3, &|| format!("the prescribed {} of vertex {}", names[i % 3], i / 3))?;
+    }
+    Ok(())
 }
 
 /// Length of a polyline given by its points.

@@ -199,6 +199,8 @@ pub struct Solver {
     /// `(0, 0, theta_a, chord_x, chord_y, theta_b)`.
     rest_local: Vec<[f64; 6]>,
     rest_length: f64,
+    /// The shortest rest segment: what positions must resolve.
+    shortest: f64,
     mean_segment: f64,
     force_scale: f64,
     pub options: SolverOptions,
@@ -371,6 +373,7 @@ impl Solver {
             model,
             n,
             mean_segment: rest_length / elements.len() as f64,
+            shortest: elements.iter().map(|e| e.l0).fold(f64::INFINITY, f64::min),
             rest_length,
             force_scale,
             elements,
@@ -671,6 +674,10 @@ impl Solver {
         let cheap_floor = 8.0 * self.force_floor();
         let (max_abs, work, excess, unloaded) = residual_pass(r, fixed, &self.grad, &self.gabs, f, q, tol);
         let potential = energy - work;
+        // (forces that are not numbers: a chord of zero length, say)
+        if max_abs.is_nan() {
+            return Residual { potential, max_abs, converged: false, near: false, cheap: false, unloaded };
+        }
         // Within the tolerance or its floor's cheap part everywhere: done.
         if excess <= cheap_floor {
             return Residual { potential, max_abs, converged: true, near: true, cheap: true, unloaded };
@@ -832,6 +839,10 @@ impl Solver {
         let n = self.n;
         step.from.check_fits_count(n)?;
         step.constraints.validate(n)?;
+        crate::model::check_resolution(step.from, step.constraints, self.shortest)?;
+        if let Some(&(a, b)) = self.pairs.iter().find(|&&(a, b)| step.from.point(a) == step.from.point(b)) {
+            return Err(ModelError::CoincidentState { from: a, to: b }.into());
+        }
         load_vector_into(n, step.from_loads, f0)?;
         // (each solve searches its shifts afresh: its result depends on its
         // own start, not on earlier solves)
@@ -1501,7 +1512,7 @@ impl Solver {
             let energy_floor = self.energy_floor;
             let res = self.residual(energy, q, f, fixed, &mut r);
             self.remember_residual(&res, fixed);
-            if !res.potential.is_finite() {
+            if !res.potential.is_finite() || res.max_abs.is_nan() {
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
             }
             // Stagnation at the round-off floor: no halving of the residual in
@@ -1973,12 +1984,12 @@ impl Solver {
 }
 
 /// The residual's one pass without branches: `r = grad - f` on free dofs
-/// (zero on fixed ones), its largest entry, the work of the loads `q . f`
+/// (zero on fixed ones), its largest entry (NaN if any is), the work of the loads `q . f`
 /// and the largest excess of `|r|` over the tolerance `tol (|grad| + |f|)`,
 /// `gabs` holding the gradient's magnitudes (fixed dofs have none); and
 /// whether every load was `+0.0`.
 fn residual_pass(r: &mut [f64], fixed: &[bool], grad: &[f64], gabs: &[f64], f: &[f64], q: &[f64], tol: f64) -> (f64, f64, f64, bool) {
-    let (mut max_abs, mut work, mut excess) = (0.0f64, 0.0, f64::NEG_INFINITY);
+    let (mut max_abs, mut work, mut excess, mut nan) = (0.0f64, 0.0, f64::NEG_INFINITY, false);
     let unloaded = unloaded(f);
     if unloaded {
         // No loads (a drag, say): the same pass without reading the loads
@@ -1988,13 +1999,14 @@ fn residual_pass(r: &mut [f64], fixed: &[bool], grad: &[f64], gabs: &[f64], f: &
         // Four lanes of maxima, so that their comparisons overlap: the
         // largest of a set does not depend on the order (NaN never wins,
         // and neither `|r|` nor `|r| - tol |g|` is ever `-0.0`).
-        let (mut lane_abs, mut lane_excess) = ([0.0f64; 4], [f64::NEG_INFINITY; 4]);
+        let (mut lane_abs, mut lane_excess, mut lane_nan) = ([0.0f64; 4], [f64::NEG_INFINITY; 4], [false; 4]);
         let quads = r.len() / 4 * 4;
         let (gq, aq) = (&grad[..quads], &gabs[..quads]);
         for ((rs, fx), (gs, ga)) in r[..quads].chunks_exact_mut(4).zip(fixed[..quads].chunks_exact(4)).zip(gq.chunks_exact(4).zip(aq.chunks_exact(4))) {
             for k in 0..4 {
                 rs[k] = if fx[k] { 0.0 } else { gs[k] };
                 let a = rs[k].abs();
+                lane_nan[k] |= a.is_nan();
                 lane_abs[k] = if a > lane_abs[k] { a } else { lane_abs[k] };
                 let over = a - tol * ga[k];
                 lane_excess[k] = if over > lane_excess[k] { over } else { lane_excess[k] };
@@ -2003,6 +2015,7 @@ fn residual_pass(r: &mut [f64], fixed: &[bool], grad: &[f64], gabs: &[f64], f: &
         for i in quads..r.len() {
             r[i] = if fixed[i] { 0.0 } else { grad[i] };
             let a = r[i].abs();
+            nan |= a.is_nan();
             max_abs = if a > max_abs { a } else { max_abs };
             let over = a - tol * gabs[i];
             excess = if over > excess { over } else { excess };
@@ -2010,6 +2023,7 @@ fn residual_pass(r: &mut [f64], fixed: &[bool], grad: &[f64], gabs: &[f64], f: &
         for k in 0..4 {
             max_abs = if lane_abs[k] > max_abs { lane_abs[k] } else { max_abs };
             excess = if lane_excess[k] > excess { lane_excess[k] } else { excess };
+            nan |= lane_nan[k];
         }
     } else {
         let dofs = r.iter_mut().zip(fixed).zip(grad.iter().zip(gabs)).zip(f.iter().zip(q));
@@ -2017,12 +2031,14 @@ fn residual_pass(r: &mut [f64], fixed: &[bool], grad: &[f64], gabs: &[f64], f: &
             work += qi * fi;
             *ri = if fx { 0.0 } else { g - fi };
             let a = ri.abs();
+            nan |= a.is_nan();
             max_abs = if a > max_abs { a } else { max_abs };
             let over = a - tol * (gabs + fi.abs());
             excess = if over > excess { over } else { excess };
         }
     }
-    (max_abs, work, excess, unloaded)
+    // (a NaN entry, which no comparison above lets win: its largest entry is NaN)
+    (if nan { f64::NAN } else { max_abs }, work, excess, unloaded)
 }
 
 /// Whether every load of `f` is `+0.0`.
@@ -2329,15 +2345,27 @@ mod tests {
                 let got = residual_pass(&mut r, &fixed, &grad, &gabs, &zero, &q, 1e-3);
                 assert!(got.3, "zero loads are no loads");
                 // the loaded pass, made to run on the same zero loads
-                let (mut max_abs, mut work, mut excess) = (0.0f64, 0.0, f64::NEG_INFINITY);
+                let (mut max_abs, mut work, mut excess, mut nan) = (0.0f64, 0.0, f64::NEG_INFINITY, false);
                 for i in 0..len {
                     work += q[i] * zero[i];
                     r_ref[i] = if fixed[i] { 0.0 } else { grad[i] - zero[i] };
                     let a = r_ref[i].abs();
+                    nan |= a.is_nan();
                     max_abs = if a > max_abs { a } else { max_abs };
                     let over = a - 1e-3 * (gabs[i] + zero[i].abs());
                     excess = if over > excess { over } else { excess };
                 }
+                if nan {
+                    max_abs = f64::NAN;
+                }
+                // a NaN force on a free dof makes the largest entry NaN (no
+                // comparison lets it win: a state with coincident vertices
+                // was reported converged at a residual of 0)
+                let free_nan = special.is_some_and(f64::is_nan) && at < len && !fixed[at];
+                assert_eq!(got.0.is_nan(), free_nan, "length {len}, {special:?} at {at}");
+                let (mut lr, zeros) = (vec![7.0; len], vec![-0.0; len]);
+                let loaded = residual_pass(&mut lr, &fixed, &grad, &gabs, &zeros, &q, 1e-3);
+                assert!((!loaded.3 || len == 0) && loaded.0.is_nan() == free_nan, "the loaded pass, length {len}, {special:?} at {at}");
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&r), bits(&r_ref), "residual, length {len}, {special:?} at {at}");
                 assert_eq!([got.0, got.1, got.2].map(f64::to_bits), [max_abs, work, excess].map(f64::to_bits), "length {len}, {special:?} at {at}");
