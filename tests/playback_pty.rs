@@ -217,3 +217,41 @@ fn find_marker(screen: &str) -> Option<(u16, u16)> {
     }
     None
 }
+
+/// A terminating signal ends the editor as quitting does: the terminal is
+/// restored (the default action would leave it raw, on the alternate
+/// screen, with mouse capture on: a reviewer's `kill -TERM` did), and
+/// unsaved changes are saved first, atomically, beside the scene's file
+/// (NAME.rescue.json), the scene's own file untouched. With nothing unsaved
+/// no rescue file is written. Either way the exit status says it stopped.
+#[test]
+fn a_terminating_signal_restores_the_terminal_and_rescues_unsaved_changes() {
+    let dir = std::env::temp_dir().join(format!("flexcurve-pty-signal-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("ring.json");
+    std::fs::copy("tests/scripts/closed.json", &scene).unwrap();
+    let rescue = dir.join("ring.rescue.json");
+    for (signal, edit) in [(libc::SIGTERM, true), (libc::SIGHUP, false)] {
+        let _ = std::fs::remove_file(&rescue);
+        let mut s = start(&[scene.to_str().unwrap()]);
+        s.wait_for("the closed curve", |sc| braille_cells(sc) >= 10);
+        if edit {
+            let before = s.screen();
+            s.send("6G3K");
+            s.wait_for("the edit", |sc| sc.contents() != before && sc.contents().contains("[+]"));
+        }
+        let pid = s.child.process_id().expect("the editor's process id");
+        assert_eq!(unsafe { libc::kill(pid as i32, signal) }, 0);
+        let status = s.wait_exit();
+        assert!(!status.success(), "signal {signal}: exit status {status:?}");
+        assert_restored(&s);
+        assert_eq!(rescue.exists(), edit, "signal {signal}: rescue file");
+        let original = flexcurve::scene::Scene::load(&scene).unwrap();
+        assert_eq!(original, flexcurve::scene::Scene::load(std::path::Path::new("tests/scripts/closed.json")).unwrap(), "the scene's own file is untouched");
+        if edit {
+            let rescued = flexcurve::scene::Scene::load(&rescue).expect("the rescue file is a scene");
+            assert!(rescued.state.is_some() && rescued.state != original.state, "the rescue file holds the edited state");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

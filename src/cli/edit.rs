@@ -1,8 +1,10 @@
 //! `flexcurve [SCENE.json]`: the interactive editor on the terminal.
 //!
 //! The terminal is put in raw mode, on the alternate screen, with mouse
-//! capture, and always restored: on quit, on error (a guard's `Drop`) and on
-//! panic (a hook that restores before the panic message is printed). Output
+//! capture, and always restored: on quit, on error (a guard's `Drop`), on
+//! panic (a hook that restores before the panic message is printed) and on
+//! SIGTERM, SIGHUP or SIGQUIT (the loop ends as on quit, a solve under way
+//! is cancelled, and unsaved changes go to a rescue file first). Output
 //! goes through a `BufWriter` that ratatui flushes once per frame, and
 //! ratatui only writes the cells that changed, so a small drag writes a few
 //! hundred bytes.
@@ -10,8 +12,10 @@
 use std::cell::RefCell;
 use std::collections::VecDeque;
 use std::io::{self, BufWriter, Write};
+use std::path::{Path, PathBuf};
 use std::rc::Rc;
-use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 
 use crossterm::event::{
@@ -52,9 +56,17 @@ pub fn run(args: &Args) -> CliResult {
     // cancels it) wait in this queue for the loop.
     let queue: Queue = Rc::default();
     let waiting = Rc::clone(&queue);
+    // A terminating signal sets this to its number: the loop then ends as
+    // on quit (the default action would leave the terminal raw, on the
+    // alternate screen).
+    let signal = Arc::new(AtomicUsize::new(0));
+    for sig in TERMINATING {
+        signal_hook::flag::register_usize(sig, Arc::clone(&signal), sig as usize)?;
+    }
+    let signalled = Arc::clone(&signal);
     let mut recorder = match &args.record {
         Some(keys) => Some(
-            Recorder::for_session(keys, args.scene.as_deref(), TerminalEvents::new(&queue), crossterm::terminal::size()?)
+            Recorder::for_session(keys, args.scene.as_deref(), TerminalEvents::new(&queue, &signal), crossterm::terminal::size()?)
                 .map_err(|e| super::fail(format!("--record: {e}")))?,
         ),
         None => None,
@@ -62,13 +74,16 @@ pub fn run(args: &Args) -> CliResult {
     // A cancel uses up its key, so the recording is told of it (@cancel).
     let note = recorder.as_ref().map(Recorder::cancel_note);
     app.set_interrupt(move || {
+        if signalled.load(Ordering::Relaxed) != 0 {
+            return true;
+        }
         let cancel = cancel_requested(&waiting);
         if cancel && let Some(n) = &note {
             n.note();
         }
         cancel
     });
-    let mut plain = TerminalEvents::new(&queue);
+    let mut plain = TerminalEvents::new(&queue, &signal);
     let events: &mut dyn EventSource = match recorder.as_mut() {
         Some(r) => r,
         None => &mut plain,
@@ -80,11 +95,49 @@ pub fn run(args: &Args) -> CliResult {
     drop(terminal);
     drop(guard);
     let recorded = recorder.map(|r| r.finish());
+    let sig = signal.load(Ordering::Relaxed);
+    if sig != 0 {
+        return Err(super::fail(stopped_by(sig as i32, &app)));
+    }
     result?;
     if let Some(Err(e)) = recorded {
         return Err(super::fail(format!("--record: the recording is incomplete: {e}")));
     }
     Ok(())
+}
+
+/// The signals that end the editor cleanly.
+const TERMINATING: [i32; 3] = [signal_hook::consts::SIGTERM, signal_hook::consts::SIGHUP, signal_hook::consts::SIGQUIT];
+
+/// Where unsaved changes go when a signal ends the editor: beside the
+/// scene's file (`NAME.rescue.json`), or `flexcurve-rescue.json` in the
+/// working directory for a scene without one.
+pub fn rescue_path(scene: Option<&Path>) -> PathBuf {
+    match scene {
+        Some(p) => {
+            let stem = p.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
+            p.with_file_name(format!("{stem}.rescue.json"))
+        }
+        None => PathBuf::from("flexcurve-rescue.json"),
+    }
+}
+
+/// Saves unsaved changes to the rescue file (atomically) after signal
+/// `sig` ended the editor, and says what happened.
+fn stopped_by(sig: i32, app: &App) -> String {
+    let name = match sig {
+        signal_hook::consts::SIGTERM => "SIGTERM",
+        signal_hook::consts::SIGHUP => "SIGHUP",
+        _ => "SIGQUIT",
+    };
+    if !app.is_dirty() {
+        return format!("stopped by {name} (no unsaved changes)");
+    }
+    let path = rescue_path(app.path());
+    match app.result_scene().save_atomic(&path) {
+        Ok(()) => format!("stopped by {name}: unsaved changes saved to {}", path.display()),
+        Err(e) => format!("stopped by {name}: unsaved changes lost, the rescue file {} could not be written: {e}", path.display()),
+    }
 }
 
 /// Restores the terminal (raw mode off, main screen, no mouse capture, cursor
@@ -151,17 +204,28 @@ fn cancel_requested(queue: &Queue) -> bool {
 /// position.
 struct TerminalEvents {
     queue: Queue,
+    /// The terminating signal received, if any (0: none).
+    signal: Arc<AtomicUsize>,
 }
 
 impl TerminalEvents {
-    fn new(queue: &Queue) -> TerminalEvents {
-        TerminalEvents { queue: Rc::clone(queue) }
+    fn new(queue: &Queue, signal: &Arc<AtomicUsize>) -> TerminalEvents {
+        TerminalEvents { queue: Rc::clone(queue), signal: Arc::clone(signal) }
     }
 
-    fn read(&self) -> io::Result<Event> {
-        match self.queue.borrow_mut().pop_front() {
-            Some(e) => Ok(e),
-            None => event::read(),
+    /// The next event, or `None` once a terminating signal came (waiting
+    /// for input a fifth of a second at a time, so that it is seen).
+    fn read(&self) -> io::Result<Option<Event>> {
+        if let Some(e) = self.queue.borrow_mut().pop_front() {
+            return Ok(Some(e));
+        }
+        loop {
+            if self.signal.load(Ordering::Relaxed) != 0 {
+                return Ok(None);
+            }
+            if event::poll(Duration::from_millis(200))? {
+                return event::read().map(Some);
+            }
         }
     }
 
@@ -172,9 +236,9 @@ impl TerminalEvents {
 
 impl EventSource for TerminalEvents {
     fn next_event(&mut self) -> io::Result<Option<Event>> {
-        let mut ev = self.read()?;
+        let Some(mut ev) = self.read()? else { return Ok(None) };
         while is_drag(&ev) && self.ready()? {
-            let next = self.read()?;
+            let Some(next) = self.read()? else { break };
             if is_drag(&next) {
                 ev = next;
             } else {
