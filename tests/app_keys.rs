@@ -503,3 +503,30 @@ fn the_status_rows_fit_narrow_terminals_and_keep_the_solve_figures() {
     }
     assert_eq!(a.solve_status_within(70).split(" · ").next(), Some("nonlinear"), "the model stays at 70 columns");
 }
+
+/// An edit that changes nothing is no undo step and leaves the scene
+/// unmodified (a reviewer's `Gd` on a free vertex marked it `[+]` and
+/// `u` then "undid" it); redo selects the vertex the redone edit acted on,
+/// as undo does (a reviewer's redo left the selection where it was).
+#[test]
+fn no_op_edits_change_nothing_and_redo_selects_the_edited_vertex() {
+    let mut a = default_app();
+    drive(&mut a, keys("20Gd"));
+    assert!(!a.is_dirty(), "unpinning a free vertex modified the scene");
+    assert_eq!(a.history_len(), (0, 0));
+    assert!(a.message().is_some_and(|m| m.text.contains("nothing to change")), "{:?}", a.message());
+    drive(&mut a, keys("n"));
+    assert!(!a.is_dirty() && a.history_len() == (0, 0), "clearing an absent moment modified the scene");
+
+    let mut b = default_app();
+    drive(&mut b, keys("G5k20G"));
+    assert_eq!(b.selected(), 20);
+    drive(&mut b, keys("u"));
+    assert_eq!(b.selected(), 39, "undo selects the vertex it undid");
+    drive(&mut b, keys("20G"));
+    drive(&mut b, vec![code(KeyCode::Char('r'), KeyModifiers::CONTROL)]);
+    assert!(b.message().is_some_and(|m| m.text.contains("redone: move vertex 39")), "{:?}", b.message());
+    assert_eq!(b.selected(), 39, "redo selects the vertex it redid");
+    drive(&mut b, keys("u"));
+    assert_eq!(b.selected(), 39);
+}

@@ -187,3 +187,22 @@ fn a_closed_standard_output_is_an_error_not_a_panic() {
     assert!(stderr.contains("error: standard output"), "{stderr}");
     assert!(!stderr.contains("panicked"), "{stderr}");
 }
+
+/// `-o -` writes standard output, as `-` reads standard input for a key
+/// script (it wrote a file named `-`); a missing scene is named once.
+#[test]
+fn a_dash_output_is_standard_output_and_a_missing_scene_is_named_once() {
+    let dir = std::env::temp_dir().join(format!("flexcurve-dash-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/fig1.json");
+    for args in [vec!["solve", scene.to_str().unwrap(), "-o", "-"], vec!["export", scene.to_str().unwrap(), "-o", "-"]] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_flexcurve")).args(&args).current_dir(&dir).output().unwrap();
+        assert!(out.status.success(), "{args:?}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(!out.stdout.is_empty(), "{args:?} wrote nothing to standard output");
+        assert!(!dir.join("-").exists(), "{args:?} wrote a file named -");
+    }
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_flexcurve")).args(["solve", "nosuch.json"]).current_dir(&dir).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.matches("nosuch.json").count() == 1, "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

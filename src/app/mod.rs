@@ -118,6 +118,8 @@ pub struct App {
     pub(crate) ghost: bool,
     /// The scene's attached image (issue 6), shown under the curve by `i`.
     pub(crate) image: Option<image_layer::ImageLayer>,
+    /// Why the scene's image could not be attached, if it names one.
+    pub(crate) image_error: Option<String>,
     pub(crate) quit: bool,
     pub(crate) drag: Option<Drag>,
     pub(crate) busy: bool,
@@ -175,9 +177,9 @@ impl App {
             ),
         };
         let selected = problem.curve.vertex_count() - 1;
-        let (image, message) = match image_layer::ImageLayer::from_scene(&scene, path.as_deref(), &problem.curve) {
-            Ok(image) => (image, message),
-            Err(text) => (None, message.or(Some(Message { text, error: true }))),
+        let (image, image_error, message) = match image_layer::ImageLayer::from_scene(&scene, path.as_deref(), &problem.curve) {
+            Ok(image) => (image, None, message),
+            Err(text) => (None, Some(text.clone()), message.or(Some(Message { text, error: true }))),
         };
         let mut app = App {
             scene,
@@ -199,6 +201,7 @@ impl App {
             last_solve,
             ghost: false,
             image,
+            image_error,
             quit: false,
             drag: None,
             busy: false,

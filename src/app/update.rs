@@ -106,7 +106,7 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
             let mut e = app.current_edit();
             let i = ModelKind::ALL.iter().position(|m| *m == e.model).unwrap_or(0);
             e.model = ModelKind::ALL[(i + 1) % ModelKind::ALL.len()];
-            let label = format!("model {}", e.model.name());
+            let label = format!("switch to the {} model", e.model.name());
             app.apply_edit(e, &label);
         }
         Action::ToggleTheory => {
@@ -115,13 +115,16 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
                 Theory::EulerBernoulli => Theory::Timoshenko,
                 Theory::Timoshenko => Theory::EulerBernoulli,
             };
-            let label = format!("theory {}", e.material.theory.name());
+            let label = format!("switch to {} theory", e.material.theory.name());
             app.apply_edit(e, &label);
         }
         Action::ToggleGhost => app.ghost = !app.ghost,
         Action::ToggleImage => match &mut app.image {
             Some(layer) => layer.visible = !layer.visible,
-            None => app.fail("no image attached: add \"image\": {\"path\": \"strip.png\", \"width\": 20} to the scene".into()),
+            None => match &app.image_error {
+                Some(why) => app.fail(format!("the scene's image is not shown: {why}")),
+                None => app.fail("no image attached: add \"image\": {\"path\": \"strip.png\", \"width\": 20} to the scene".into()),
+            },
         },
         Action::ZoomIn => app.view = app.view.zoomed(ZOOM_STEP.powf(n.min(50.0)), app.view.center),
         Action::ZoomOut => app.view = app.view.zoomed(ZOOM_STEP.powf(-n.min(50.0)), app.view.center),
@@ -279,6 +282,13 @@ impl App {
     }
 
     fn apply_edit_inner(&mut self, edit: Edit, label: &str, record_undo: bool) -> bool {
+        // An edit that changes nothing (unpinning a free vertex, say) is no
+        // undo step and leaves the scene unmodified.
+        let p = &self.problem;
+        if edit.constraints == p.constraints && edit.loads == p.loads && edit.model == p.model && edit.material == p.material {
+            self.info(format!("{label}: nothing to change"));
+            return false;
+        }
         let rebuild = edit.model != self.problem.model || edit.material != self.problem.material;
         let mut fresh = None;
         if rebuild {
@@ -381,7 +391,9 @@ impl App {
             return false;
         };
         let label = snap.label.clone();
-        let current = self.snapshot(&label);
+        // (redone, it selects the vertex it acted on, as undoing it does)
+        let mut current = self.snapshot(&label);
+        current.selected = snap.selected;
         self.restore(snap);
         self.redo.push(current);
         self.info(format!("undone: {label}"));
@@ -394,7 +406,8 @@ impl App {
             return false;
         };
         let label = snap.label.clone();
-        let current = self.snapshot(&label);
+        let mut current = self.snapshot(&label);
+        current.selected = snap.selected;
         self.restore(snap);
         self.undo.push(current);
         self.info(format!("redone: {label}"));

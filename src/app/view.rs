@@ -269,15 +269,20 @@ impl App {
     }
 
     /// The bottom row: command line, question, message or hints.
-    fn bottom_line(&self) -> Line<'_> {
+    fn bottom_line(&self, width: usize) -> Line<'_> {
         if let Mode::CommandLine(s) = &self.mode {
             return Line::from(format!(":{s}█"));
         }
         if self.mode == Mode::ConfirmQuit {
-            return Line::from(Span::styled(
-                "unsaved changes: save before quitting? y = save and quit, n = quit without saving, Esc = stay",
-                self.style(Color::Yellow).add_modifier(Modifier::BOLD),
-            ));
+            // (within the three rows a message may take)
+            let ask = fit(
+                3 * width,
+                [
+                    "unsaved changes: save before quitting? y = save and quit, n = quit without saving, Esc = stay".to_string(),
+                    "unsaved changes: y = save and quit, n = quit, Esc = stay".to_string(),
+                ],
+            );
+            return Line::from(Span::styled(ask, self.style(Color::Yellow).add_modifier(Modifier::BOLD)));
         }
         if self.busy {
             return Line::from(Span::styled("solving... (Esc or C-c cancels)", self.style(Color::Yellow)));
@@ -292,10 +297,18 @@ impl App {
             let (prefix, color) = if m.error { ("error: ", Color::Red) } else { ("", Color::Green) };
             spans.push(Span::styled(format!("{prefix}{}", m.text), self.style(color)));
         } else {
-            if let Some(c) = self.keys.count {
-                spans.push(Span::raw(format!("count {c}  ")));
-            }
-            spans.push(Span::raw(format!("{file}{modified}  ? help  :w save  q quit")));
+            let count = self.keys.count.map(|c| format!("count {c}  ")).unwrap_or_default();
+            // (the hints shorten to fit one row rather than wrap onto the canvas)
+            let room = width.saturating_sub(count.chars().count());
+            let hints = fit(
+                room,
+                [
+                    format!("{file}{modified}  ? help  :w save  q quit"),
+                    format!("{file}{modified}  ? help"),
+                    format!("{}? help", if self.dirty { "[+] " } else { "" }),
+                ],
+            );
+            spans.push(Span::raw(format!("{count}{hints}")));
         }
         Line::from(spans)
     }
@@ -410,7 +423,7 @@ impl Widget for &App {
             return;
         }
         // A long message wraps onto up to three rows, taken from the canvas.
-        let bottom = self.bottom_line();
+        let bottom = self.bottom_line(usize::from(area.width));
         let rows = (bottom.width() as u16).div_ceil(area.width).clamp(1, 3);
         let status_rows = STATUS_ROWS - 1 + rows;
         let canvas = Rect::new(area.x, area.y, area.width, area.height - status_rows);

@@ -29,7 +29,6 @@ use ratatui::backend::CrosstermBackend;
 use super::CliResult;
 use crate::app::{self, App, EventSource};
 use crate::playback::record::Recorder;
-use crate::scene::Scene;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
@@ -43,7 +42,7 @@ pub struct Args {
 
 pub fn run(args: &Args) -> CliResult {
     let scene = match &args.scene {
-        Some(p) => Scene::open(p)?.0,
+        Some(p) => super::open_scene(p)?.0,
         None => app::default_scene(),
     };
     let mut app = App::new(scene, args.scene.clone())?;

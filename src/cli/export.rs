@@ -7,14 +7,13 @@
 use std::path::PathBuf;
 
 use super::CliResult;
-use crate::scene::{Scene, write_atomic};
 use crate::svg::{ExportOptions, export};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The scene or result to draw.
     pub scene: PathBuf,
-    /// Where to write the SVG (standard output when omitted).
+    /// Where to write the SVG (standard output when omitted or `-`).
     #[arg(long, short)]
     pub out: Option<PathBuf>,
     /// Also draw the rest shape (dashed grey).
@@ -39,8 +38,7 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> CliResult {
-    let (_, loaded) = Scene::open(&args.scene)
-        .map_err(|e| super::fail(format!("{}: {e}", args.scene.display())))?;
+    let (_, loaded) = super::open_scene(&args.scene)?;
     if !(args.corner_angle.is_finite() && args.corner_angle >= 0.0) {
         return Err(super::fail(
             "--corner-angle must be a non-negative number of degrees",
@@ -55,9 +53,6 @@ pub fn run(args: &Args) -> CliResult {
         corner_angle: args.corner_angle.to_radians(),
     };
     let svg = export(&loaded.problem, &loaded.state, &options);
-    match &args.out {
-        Some(path) => write_atomic(path, svg.as_bytes())?,
-        None => super::stdout(&svg)?,
-    }
+    super::output(args.out.as_deref(), &svg)?;
     Ok(())
 }

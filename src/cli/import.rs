@@ -6,7 +6,6 @@
 use std::path::PathBuf;
 
 use super::CliResult;
-use crate::scene::write_atomic;
 use crate::svg::{ImportOptions, import_scene};
 
 #[derive(Debug, clap::Args)]
@@ -23,7 +22,7 @@ pub struct Args {
     /// corners and become vertices.
     #[arg(long, default_value_t = 10.0)]
     pub corner_angle: f64,
-    /// Where to write the scene (standard output when omitted).
+    /// Where to write the scene (standard output when omitted or `-`).
     #[arg(long, short)]
     pub out: Option<PathBuf>,
 }
@@ -61,9 +60,6 @@ pub fn run(args: &Args) -> CliResult {
         );
     }
     let json = scene.to_json();
-    match &args.out {
-        Some(path) => write_atomic(path, json.as_bytes())?,
-        None => super::stdout(&json)?,
-    }
+    super::output(args.out.as_deref(), &json)?;
     Ok(())
 }

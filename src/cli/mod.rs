@@ -21,7 +21,25 @@ pub fn stdout(text: &str) -> CliResult {
     out.write_all(text.as_bytes()).and_then(|()| out.flush()).map_err(|e| fail(format!("standard output: {e}")))
 }
 
+/// Writes an output file atomically, or to standard output when there is
+/// none or it is `-` (as `-` reads standard input for a key script).
+pub fn output(path: Option<&std::path::Path>, text: &str) -> CliResult {
+    match path {
+        Some(p) if p != std::path::Path::new("-") => Ok(crate::scene::write_atomic(p, text.as_bytes())?),
+        _ => stdout(text),
+    }
+}
+
 /// A plain error message for the command line.
 pub fn fail(msg: impl Into<String>) -> Box<dyn std::error::Error> {
     msg.into().into()
+}
+
+/// Opens a scene file (read, parse, build), its errors named by the file
+/// (a read error names it already).
+pub fn open_scene(path: &std::path::Path) -> Result<(crate::scene::Scene, crate::scene::Loaded), Box<dyn std::error::Error>> {
+    crate::scene::Scene::open(path).map_err(|e| match e {
+        crate::scene::SceneError::Io { .. } => fail(e.to_string()),
+        e => fail(format!("{}: {e}", path.display())),
+    })
 }

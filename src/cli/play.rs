@@ -15,7 +15,7 @@ use super::{CliResult, fail, stdout};
 use crate::app;
 use crate::playback::record::BUILTIN;
 use crate::playback::{self, MAX_SIZE, PlaybackError};
-use crate::scene::{Scene, SceneError, write_atomic};
+use crate::scene::write_atomic;
 use crate::svg;
 
 /// The largest key-script file read (a script holds at most
@@ -32,7 +32,7 @@ pub struct Args {
     #[arg(long, default_value = "80x24", value_parser = parse_size)]
     pub size: (u16, u16),
     /// Where to write the final scene (standard output when omitted and
-    /// --screen is not given).
+    /// --screen is not given, or when `-`).
     #[arg(long, short)]
     pub out: Option<PathBuf>,
     /// Also write the final curve as SVG (as `flexcurve export` draws it
@@ -75,12 +75,7 @@ pub fn run(args: &Args) -> CliResult {
     let scene = if args.scene == Path::new(BUILTIN) {
         app::default_scene()
     } else {
-        Scene::open(&args.scene)
-            .map_err(|e| match e {
-                SceneError::Io { .. } => fail(e.to_string()),
-                e => fail(format!("{}: {e}", args.scene.display())),
-            })?
-            .0
+        super::open_scene(&args.scene)?.0
     };
     let text = read_script(&args.keys)?;
     let out = playback::run(scene, text.as_str(), args.size).map_err(|e| match e {
@@ -100,10 +95,8 @@ pub fn run(args: &Args) -> CliResult {
     if let (Some(path), Some(svg)) = (&args.svg, &svg) {
         write_atomic(path, svg.as_bytes())?;
     }
-    match &args.out {
-        Some(path) => write_atomic(path, json.as_bytes())?,
-        None if !args.screen => stdout(&json)?,
-        None => {}
+    if args.out.is_some() || !args.screen {
+        super::output(args.out.as_deref(), &json)?;
     }
     if args.screen {
         stdout(&out.final_screen)?;

@@ -5,21 +5,19 @@
 use std::path::PathBuf;
 
 use super::CliResult;
-use crate::scene::{Scene, write_atomic};
 use crate::solver::{Solver, Step};
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The scene to solve.
     pub scene: PathBuf,
-    /// Where to write the result (standard output when omitted).
+    /// Where to write the result (standard output when omitted or `-`).
     #[arg(long, short)]
     pub out: Option<PathBuf>,
 }
 
 pub fn run(args: &Args) -> CliResult {
-    let (scene, loaded) = Scene::open(&args.scene)
-        .map_err(|e| super::fail(format!("{}: {e}", args.scene.display())))?;
+    let (scene, loaded) = super::open_scene(&args.scene)?;
     let problem = &loaded.problem;
     let mut solver = Solver::for_problem(problem)?;
     let start_loads = if scene.state.is_some() {
@@ -34,9 +32,6 @@ pub fn run(args: &Args) -> CliResult {
         loads: &problem.loads,
     })?;
     let out = scene.with_result(&eq.state, Some(&eq.report)).to_json();
-    match &args.out {
-        Some(path) => write_atomic(path, out.as_bytes())?,
-        None => super::stdout(&out)?,
-    }
+    super::output(args.out.as_deref(), &out)?;
     Ok(())
 }

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use super::CliResult;
-use crate::scene::{Scene, write_atomic};
+use crate::scene::write_atomic;
 use crate::solver::{Solver, Step};
 use crate::warp::{Resolution, Ribbon, View, encode_png, load_texture, render};
 
@@ -42,11 +42,11 @@ pub struct Args {
     /// Draw the rest shape, ignoring the file's state.
     #[arg(long, conflicts_with = "solve")]
     pub rest: bool,
-    /// Grid columns along the curve, at least (default: one every two image
-    /// pixels; every vertex has one).
+    /// Grid columns along the curve, at least (default: one every four image
+    /// pixels, at least 16; corners always have one).
     #[arg(long)]
     pub columns: Option<usize>,
-    /// Grid rows across the ribbon (default: one every 16 image pixels,
+    /// Grid rows across the ribbon (default: one every 8 image pixels,
     /// 2 to 64).
     #[arg(long)]
     pub rows: Option<usize>,
@@ -57,8 +57,7 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> CliResult {
-    let scene = Scene::load(&args.scene)?;
-    let loaded = scene.build()?;
+    let (scene, loaded) = super::open_scene(&args.scene)?;
     let problem = &loaded.problem;
     let state = if args.rest {
         crate::model::State::rest(&problem.curve)
