@@ -87,6 +87,14 @@ pub fn run(args: &Args) -> CliResult {
         Some(r) => r,
         None => &mut plain,
     };
+    {
+        use std::io::IsTerminal;
+        if !(io::stdin().is_terminal() && io::stdout().is_terminal()) {
+            return Err(super::fail(
+                "the editor needs a terminal on standard input and output; to replay keys without one, use `flexcurve play SCENE KEYS`",
+            ));
+        }
+    }
     let guard = TerminalGuard::enter()?;
     // Large enough for a whole 300x100 frame: even a full redraw is one write.
     let mut terminal = Terminal::new(CrosstermBackend::new(BufWriter::with_capacity(1 << 18, io::stdout())))?;
