@@ -122,3 +122,29 @@ fn svg_is_the_final_curve_as_export_draws_it_and_deterministic() {
     assert_eq!(sa, std::fs::read(&exported).unwrap(), "play --svg draws what export draws of the result");
     assert!(String::from_utf8(sa).unwrap().contains("<svg"));
 }
+
+/// `--strict` makes a script whose keys led the editor to an error fail
+/// (after writing its outputs), listing each error at its key; without it
+/// play exits 0 as before. The library's playback lists the errors too,
+/// an error shown unchanged on later keys once.
+#[test]
+fn strict_play_fails_on_the_errors_the_editor_showed() {
+    let script = tmp("strict.keys");
+    std::fs::write(&script, "l\n:frob<CR>\n2l\n<C-s>\n").unwrap();
+    let run = |strict: bool| {
+        let mut c = bin();
+        c.args(["play", "@builtin"]).arg(&script).arg("--screen");
+        if strict {
+            c.arg("--strict");
+        }
+        c.output().unwrap()
+    };
+    let lenient = ok(run(false));
+    let strict = run(true);
+    assert!(!strict.status.success(), "--strict exited 0");
+    assert_eq!(strict.stdout, lenient.stdout, "the outputs are written either way");
+    let err = String::from_utf8_lossy(&strict.stderr);
+    assert!(err.contains("2 error(s)") && err.contains("line 2, column 6: unknown command") && err.contains("frob") && err.contains("line 4, column 1: no file name"), "{err}");
+    let lib = flexcurve::playback::run(flexcurve::app::default_scene(), "l :frob<CR> 2l", (80, 24)).unwrap();
+    assert_eq!(lib.errors.len(), 1, "{:?}", lib.errors);
+}

@@ -42,6 +42,11 @@ pub struct Args {
     /// Print the final screen as text on standard output.
     #[arg(long)]
     pub screen: bool,
+    /// Exit non-zero, after writing the outputs, if the editor showed an
+    /// error on the way (an unknown command, a failed solve...), each
+    /// listed with the position of its key.
+    #[arg(long)]
+    pub strict: bool,
 }
 
 /// Reads `COLSxROWS` (`80x24`).
@@ -100,6 +105,11 @@ pub fn run(args: &Args) -> CliResult {
     }
     if args.screen {
         stdout(&out.final_screen)?;
+    }
+    if args.strict && !out.errors.is_empty() {
+        let keys = args.keys.display();
+        let list: Vec<String> = out.errors.iter().map(|(at, text)| format!("{keys}: {at}: {text}")).collect();
+        return Err(fail(format!("--strict: the editor showed {} error(s):\n{}", list.len(), list.join("\n"))));
     }
     Ok(())
 }

@@ -53,6 +53,10 @@ pub struct Playback {
     pub final_screen: String,
     /// Whether the script made the editor quit (on its last step).
     pub quit: bool,
+    /// The errors the editor showed, each with the position of the key
+    /// that led to it (an error shown again on the next key, unchanged,
+    /// counts once).
+    pub errors: Vec<(Pos, String)>,
 }
 
 /// Why a playback could not run.
@@ -136,6 +140,11 @@ struct Shared {
     too_much: bool,
     /// A `@cancel` whose event started no solve.
     unused_cancel: Option<Pos>,
+    /// The position of the event being handled, until a draw after it.
+    at: Option<Pos>,
+    errors: Vec<(Pos, String)>,
+    /// The error shown at the last draw.
+    shown: Option<String>,
 }
 
 /// Feeds the script's events to the run loop; takes a snapshot of the last
@@ -165,6 +174,7 @@ impl EventSource for ScriptSource<'_> {
             match step {
                 Step::Event(e) => {
                     self.last = pos;
+                    self.shared.borrow_mut().at = Some(pos);
                     if let Some(Step::Cancel) = self.script.steps().get(self.next) {
                         self.cancel.set(true);
                         self.cancel_at = self.script.position(self.next);
@@ -216,8 +226,19 @@ pub fn run(scene: Scene, script: impl IntoScript, size: (u16, u16)) -> Result<Pl
         cancel_at: Pos::default(),
     };
     let observer_shared = Rc::clone(&shared);
-    let mut observer = move |_: &App, buf: &Buffer| {
-        observer_shared.borrow_mut().screen = buffer_text(buf);
+    let mut observer = move |app: &App, buf: &Buffer| {
+        let mut s = observer_shared.borrow_mut();
+        s.screen = buffer_text(buf);
+        // (the "solving..." frame comes before the event is handled)
+        if !app.is_busy() {
+            let error = app.message().filter(|m| m.error).map(|m| m.text.clone());
+            if let (Some(at), Some(text)) = (s.at.take(), &error)
+                && s.shown.as_ref() != Some(text)
+            {
+                s.errors.push((at, text.clone()));
+            }
+            s.shown = error;
+        }
     };
     app::run(&mut terminal, &mut app, &mut source, &mut observer)?;
     let quit = app.should_quit();
@@ -232,7 +253,7 @@ pub fn run(scene: Scene, script: impl IntoScript, size: (u16, u16)) -> Result<Pl
     if let Some(at) = shared.unused_cancel.or(source.cancel.get().then_some(source.cancel_at)) {
         return Err(PlaybackError::NothingToCancel { at });
     }
-    Ok(Playback { frames: shared.frames, final_scene: app.result_scene(), final_screen: shared.screen, quit })
+    Ok(Playback { frames: shared.frames, final_scene: app.result_scene(), final_screen: shared.screen, quit, errors: shared.errors })
 }
 
 /// Rounds every float in a JSON value to `decimals` decimal places (and
