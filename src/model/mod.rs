@@ -85,12 +85,9 @@ impl Curve {
             }
             shortest = shortest.min(len);
         }
-        let limit = position_limit(shortest);
         for (i, p) in curve.points.iter().enumerate() {
-            for (value, axis) in [(p.x, "x"), (p.y, "y")] {
-                if value.abs() > limit {
-                    return Err(ModelError::Unresolvable { what: format!("curve point {i}'s {axis}"), value, limit, why: POSITION_WHY });
-                }
+            for (dof, value) in [p.x, p.y].into_iter().enumerate() {
+                check_resolved(value, dof, shortest, || format!("curve point {i}'s {}", DOF_NAMES[dof]))?;
             }
         }
         Ok(curve)
@@ -157,22 +154,32 @@ pub const ROTATION_LIMIT: f64 = RESOLUTION / f64::EPSILON;
 const POSITION_WHY: &str = "(some 4.5e9 of its shortest segments) double precision cannot resolve the curve's segments";
 const ROTATION_WHY: &str = "radians double precision cannot resolve the rotations";
 
-/// Checks that every coordinate of `state` and value of `constraints`
-/// resolves a curve whose shortest segment is `shortest` (see
-/// [`RESOLUTION`]).
-pub fn check_resolution(state: &State, constraints: &Constraints, shortest: f64) -> Result<(), ModelError> {
-    let limit = position_limit(shortest);
-    let check = |value: f64, dof: usize, what: &dyn Fn() -> String| {
-        let (limit, why) = if dof == 2 { (ROTATION_LIMIT, ROTATION_WHY) } else { (limit, POSITION_WHY) };
-        if value.abs() > limit { Err(ModelError::Unresolvable { what: what(), value, limit, why }) } else { Ok(()) }
-    };
-    let names = ["x", "y", "rotation"];
+/// The unknowns of a vertex, in their order, as errors name them.
+const DOF_NAMES: [&str; 3] = ["x", "y", "rotation"];
+
+/// Checks that `value`, of the unknown `dof` of a vertex (0 x, 1 y, 2
+/// rotation), resolves a curve whose shortest segment is `shortest` (see
+/// [`RESOLUTION`]); `what` names it.
+fn check_resolved(value: f64, dof: usize, shortest: f64, what: impl FnOnce() -> String) -> Result<(), ModelError> {
+    let (limit, why) = if dof == 2 { (ROTATION_LIMIT, ROTATION_WHY) } else { (position_limit(shortest), POSITION_WHY) };
+    if value.abs() > limit { Err(ModelError::Unresolvable { what: what(), value, limit, why }) } else { Ok(()) }
+}
+
+/// Checks that every coordinate of `state` resolves a curve whose shortest
+/// segment is `shortest` (see [`RESOLUTION`]).
+pub fn check_state_resolution(state: &State, shortest: f64) -> Result<(), ModelError> {
     for (i, &value) in state.as_slice().iter().enumerate() {
-        check(value, i % 3, &|| format!("the state's {} of vertex {}", names[i % 3], i / 3))?;
+        check_resolved(value, i % 3, shortest, || format!("the state's {} of vertex {}", DOF_NAMES[i % 3], i / 3))?;
     }
+    Ok(())
+}
+
+/// Checks that every value `constraints` prescribe resolves a curve whose
+/// shortest segment is `shortest` (see [`RESOLUTION`]).
+pub fn check_constraints_resolution(constraints: &Constraints, shortest: f64) -> Result<(), ModelError> {
     for c in constraints.iter() {
         let i = c.index();
-        check(c.value, i % 3, &|| format!("the prescribed {} of vertex {}", names[i % 3], i / 3))?;
+        check_resolved(c.value, i % 3, shortest, || format!("the prescribed {} of vertex {}", DOF_NAMES[i % 3], i / 3))?;
     }
     Ok(())
 }

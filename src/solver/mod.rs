@@ -293,7 +293,7 @@ const SMOOTH_NEWTON: usize = 3;
 /// ended on (`end`, displacements), with the same mask and loads, to an
 /// increment along `dc` (the latest prescribed increment, on the mask's
 /// dofs, listed in `held`).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 struct Correction {
     end: Vec<f64>,
     fixed: Vec<bool>,
@@ -839,7 +839,8 @@ impl Solver {
         let n = self.n;
         step.from.check_fits_count(n)?;
         step.constraints.validate(n)?;
-        crate::model::check_resolution(step.from, step.constraints, self.shortest)?;
+        crate::model::check_state_resolution(step.from, self.shortest)?;
+        crate::model::check_constraints_resolution(step.constraints, self.shortest)?;
         if let Some(&(a, b)) = self.pairs.iter().find(|&&(a, b)| step.from.point(a) == step.from.point(b)) {
             return Err(ModelError::CoincidentState { from: a, to: b }.into());
         }
@@ -1324,16 +1325,7 @@ impl Solver {
     /// [`Correction`]); `increment` is this sub-step's prescribed one, and
     /// `continued` whether the latest correction applied to it.
     fn keep_correction(&mut self, end: &[f64], mut first: Vec<f64>, increment: Vec<f64>, fixed: &[bool], f: &[f64], continued: bool) {
-        let mut m = self.correction.take().unwrap_or(Correction {
-            end: Vec::new(),
-            fixed: Vec::new(),
-            held: Vec::new(),
-            loads: Vec::new(),
-            dc: Vec::new(),
-            h: 0.0,
-            corr: Vec::new(),
-            prev: None,
-        });
+        let mut m = self.correction.take().unwrap_or_default();
         if m.fixed != fixed {
             m.fixed.clear();
             m.fixed.extend_from_slice(fixed);
