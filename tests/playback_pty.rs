@@ -9,6 +9,7 @@
 //! measures speed.
 
 use std::io::{Read, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::{Duration, Instant};
@@ -36,11 +37,18 @@ fn termios_flags(master: &dyn portable_pty::MasterPty) -> (u64, u64, u64) {
 }
 
 fn start(args: &[&str]) -> Session {
+    start_program(env!("CARGO_BIN_EXE_flexcurve"), args, None)
+}
+
+/// `program` with `args` in a new pseudo-terminal, whose output a thread
+/// reads until the pty closes, or, once `hang_up` is set, until the next
+/// output (its copy of the pty's end is then closed).
+fn start_program(program: &str, args: &[&str], hang_up: Option<Arc<AtomicBool>>) -> Session {
     let pty = native_pty_system()
         .openpty(PtySize { rows: ROWS, cols: COLS, pixel_width: 0, pixel_height: 0 })
         .expect("open a pseudo-terminal");
     let termios_before = termios_flags(&*pty.master);
-    let mut cmd = CommandBuilder::new(env!("CARGO_BIN_EXE_flexcurve"));
+    let mut cmd = CommandBuilder::new(program);
     cmd.args(args);
     cmd.env("TERM", "xterm-256color");
     cmd.env_remove("NO_COLOR");
@@ -61,6 +69,9 @@ fn start(args: &[&str]) -> Session {
                     o.0.extend_from_slice(&buf[..n]);
                     o.1.process(&buf[..n]);
                 }
+            }
+            if hang_up.as_ref().is_some_and(|h| h.load(Ordering::SeqCst)) {
+                break;
             }
         }
     });
@@ -253,5 +264,60 @@ fn a_terminating_signal_restores_the_terminal_and_rescues_unsaved_changes() {
             assert!(rescued.state.is_some() && rescued.state != original.state, "the rescue file holds the edited state");
         }
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// A terminal that goes away without a signal to the editor (its emulator
+/// killed while a shell leads the session: the kernel signals only the
+/// session leader) ends the editor as SIGHUP does: unsaved changes go to
+/// the rescue file and it exits. On crossterm's own reading, a dead
+/// terminal whose reads return 0 kept the editor reading at full CPU
+/// forever (crossterm issue #793; seen after `tmux kill-session`), and one
+/// whose reads fail ended it without a rescue file: this test failed so.
+/// The shell here ignores SIGHUP, as the editor's parent would have to for
+/// the editor to be left running.
+#[test]
+fn a_terminal_that_hangs_up_without_a_signal_ends_the_editor_with_its_changes_rescued() {
+    let dir = std::env::temp_dir().join(format!("flexcurve-pty-hangup-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("ring.json");
+    std::fs::copy("tests/scripts/closed.json", &scene).unwrap();
+    let rescue = dir.join("ring.rescue.json");
+    let hang_up = Arc::new(AtomicBool::new(false));
+    let script = "trap '' HUP; \"$0\" \"$@\"";
+    let mut s = start_program("sh", &["-c", script, env!("CARGO_BIN_EXE_flexcurve"), scene.to_str().unwrap()], Some(Arc::clone(&hang_up)));
+    s.wait_for("the closed curve", |sc| braille_cells(sc) >= 10);
+    let before = s.screen();
+    s.send("6G3K");
+    s.wait_for("the edit", |sc| sc.contents() != before && sc.contents().contains("[+]"));
+    // The reader lets go of the pty after the next output; the test's own
+    // ends go now: the editor's terminal has nothing on its other side.
+    hang_up.store(true, Ordering::SeqCst);
+    s.send("l");
+    let Session { master, writer, mut child, .. } = s;
+    drop(writer);
+    drop(master);
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = child.try_wait().unwrap() {
+            break status;
+        }
+        if start.elapsed() > PATIENCE {
+            // the shell's child is the editor: stop both
+            if let Some(pid) = child.process_id() {
+                let children = std::fs::read_to_string(format!("/proc/{pid}/task/{pid}/children")).unwrap_or_default();
+                for c in children.split_whitespace().filter_map(|c| c.parse::<i32>().ok()) {
+                    unsafe { libc::kill(c, libc::SIGKILL) };
+                }
+            }
+            let _ = child.kill();
+            panic!("the editor did not end after its terminal hung up");
+        }
+        thread::sleep(Duration::from_millis(20));
+    };
+    assert!(!status.success(), "exit status {status:?}");
+    let rescued = flexcurve::scene::Scene::load(&rescue).unwrap_or_else(|e| panic!("no rescue file ({e}); exit status {status:?}"));
+    let original = flexcurve::scene::Scene::load(&scene).unwrap();
+    assert!(rescued.state.is_some() && rescued.state != original.state, "the rescue file holds the edited state");
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -4,7 +4,12 @@
 //! capture, and always restored: on quit, on error (a guard's `Drop`), on
 //! panic (a hook that restores before the panic message is printed) and on
 //! SIGTERM, SIGHUP or SIGQUIT (the loop ends as on quit, a solve under way
-//! is cancelled, and unsaved changes go to a rescue file first). Output
+//! is cancelled, and unsaved changes go to a rescue file first). A terminal
+//! that goes away without a signal (its emulator killed while a shell, not
+//! the editor, leads the session) ends it the same way: the editor waits on
+//! the terminal with poll(2) itself and stops when that reports a hang-up,
+//! instead of letting crossterm read a dead terminal (crossterm 0.29 then
+//! retries its read forever at full CPU, crossterm issue #793). Output
 //! goes through a `BufWriter` that ratatui flushes once per frame, and
 //! ratatui only writes the cells that changed, so a small drag writes a few
 //! hundred bytes.
@@ -62,7 +67,7 @@ pub fn run(args: &Args) -> CliResult {
     for sig in TERMINATING {
         signal_hook::flag::register_usize(sig, Arc::clone(&signal), sig as usize)?;
     }
-    let signalled = Arc::clone(&signal);
+    let stopping = Arc::clone(&signal);
     let mut recorder = match &args.record {
         Some(keys) => Some(
             Recorder::for_session(keys, args.scene.as_deref(), TerminalEvents::new(&queue, &signal), crossterm::terminal::size()?)
@@ -73,10 +78,10 @@ pub fn run(args: &Args) -> CliResult {
     // A cancel uses up its key, so the recording is told of it (@cancel).
     let note = recorder.as_ref().map(Recorder::cancel_note);
     app.set_interrupt(move || {
-        if signalled.load(Ordering::Relaxed) != 0 {
+        if stopping.load(Ordering::Relaxed) != 0 {
             return true;
         }
-        let cancel = cancel_requested(&waiting);
+        let cancel = cancel_requested(&waiting, &stopping);
         if cancel && let Some(n) = &note {
             n.note();
         }
@@ -99,14 +104,26 @@ pub fn run(args: &Args) -> CliResult {
     // Large enough for a whole 300x100 frame: even a full redraw is one write.
     let mut terminal = Terminal::new(CrosstermBackend::new(BufWriter::with_capacity(1 << 18, io::stdout())))?;
     let result = app::run(&mut terminal, &mut app, events, &mut |_, _| {});
-    drop(terminal);
+    // Unsaved changes are rescued before the terminal is let go of (a
+    // terminal that failed to draw or read keeps the edits too).
+    let sig = signal.load(Ordering::Relaxed);
+    let stopped = match &result {
+        _ if sig != 0 => Some(stopped_by(sig, &app)),
+        Err(e) => Some(format!("{e}{}", rescue(&app))),
+        Ok(()) => None,
+    };
+    if terminal.show_cursor().is_err() {
+        // (a terminal gone: ratatui's drop would show the cursor again and
+        // report its failure with eprintln!, which panics on a dead stderr)
+        std::mem::forget(terminal);
+    } else {
+        drop(terminal);
+    }
     drop(guard);
     let recorded = recorder.map(|r| r.finish());
-    let sig = signal.load(Ordering::Relaxed);
-    if sig != 0 {
-        return Err(super::fail(stopped_by(sig as i32, &app)));
+    if let Some(message) = stopped {
+        return Err(super::fail(message));
     }
-    result?;
     if let Some(Err(e)) = recorded {
         return Err(super::fail(format!("--record: the recording is incomplete: {e}")));
     }
@@ -115,6 +132,10 @@ pub fn run(args: &Args) -> CliResult {
 
 /// The signals that end the editor cleanly.
 const TERMINATING: [i32; 3] = [signal_hook::consts::SIGTERM, signal_hook::consts::SIGHUP, signal_hook::consts::SIGQUIT];
+
+/// What the stop flag holds when the terminal hung up without a signal
+/// (no signal has this number).
+const HANGUP: usize = usize::MAX;
 
 /// Where unsaved changes go when a signal ends the editor: beside the
 /// scene's file (`NAME.rescue.json`), or `flexcurve-rescue.json` in the
@@ -130,21 +151,63 @@ pub fn rescue_path(scene: Option<&Path>) -> PathBuf {
 }
 
 /// Saves unsaved changes to the rescue file (atomically) after signal
-/// `sig` ended the editor, and says what happened.
-fn stopped_by(sig: i32, app: &App) -> String {
+/// `sig` (or [`HANGUP`]) ended the editor, and says what happened.
+fn stopped_by(sig: usize, app: &App) -> String {
     let name = match sig {
-        signal_hook::consts::SIGTERM => "SIGTERM",
-        signal_hook::consts::SIGHUP => "SIGHUP",
+        HANGUP => "the terminal hanging up",
+        s if s == signal_hook::consts::SIGTERM as usize => "SIGTERM",
+        s if s == signal_hook::consts::SIGHUP as usize => "SIGHUP",
         _ => "SIGQUIT",
     };
+    match rescue(app) {
+        r if r.is_empty() => format!("stopped by {name} (no unsaved changes)"),
+        r => format!("stopped by {name}{r}"),
+    }
+}
+
+/// Saves unsaved changes, if any, to the rescue file (atomically): says
+/// where they went (`": unsaved changes saved to ..."`), or nothing.
+fn rescue(app: &App) -> String {
     if !app.is_dirty() {
-        return format!("stopped by {name} (no unsaved changes)");
+        return String::new();
     }
     let path = rescue_path(app.path());
     match app.result_scene().save_atomic(&path) {
-        Ok(()) => format!("stopped by {name}: unsaved changes saved to {}", path.display()),
-        Err(e) => format!("stopped by {name}: unsaved changes lost, the rescue file {} could not be written: {e}", path.display()),
+        Ok(()) => format!(": unsaved changes saved to {}", path.display()),
+        Err(e) => format!(": unsaved changes lost, the rescue file {} could not be written: {e}", path.display()),
     }
+}
+
+/// The terminal as poll(2) on standard input sees it (crossterm reads
+/// standard input when it is a terminal, as the editor requires).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Tty {
+    /// Input to read, or nothing yet after `timeout`.
+    Open,
+    /// Hung up: its other end closed (`POLLHUP`, `POLLERR`, `POLLNVAL`).
+    Gone,
+}
+
+/// Waits up to `timeout` for the terminal to have input or hang up.
+fn tty_wait(timeout: Duration) -> Tty {
+    let mut fd = libc::pollfd { fd: libc::STDIN_FILENO, events: libc::POLLIN, revents: 0 };
+    let ms = i32::try_from(timeout.as_millis()).unwrap_or(i32::MAX);
+    // SAFETY: one valid pollfd, the count says one.
+    let n = unsafe { libc::poll(&mut fd, 1, ms) };
+    // (n < 0: interrupted by a signal, which the caller looks at next)
+    if n > 0 && fd.revents & (libc::POLLHUP | libc::POLLERR | libc::POLLNVAL) != 0 { Tty::Gone } else { Tty::Open }
+}
+
+/// Whether crossterm has an event ready, without waiting; a hung-up
+/// terminal sets `stop` to [`HANGUP`] and has none. crossterm is asked only
+/// right after poll(2) found the terminal open (it reads a dead one
+/// forever): the hang-up would have to come in the microseconds between.
+fn event_ready(stop: &AtomicUsize) -> io::Result<bool> {
+    if tty_wait(Duration::ZERO) == Tty::Gone {
+        stop.store(HANGUP, Ordering::Relaxed);
+        return Ok(false);
+    }
+    event::poll(Duration::ZERO)
 }
 
 /// Restores the terminal (raw mode off, main screen, no mouse capture, cursor
@@ -191,8 +254,9 @@ type Queue = Rc<RefCell<VecDeque<Event>>>;
 
 /// Called while a solve runs: reads the terminal without waiting; an Esc or
 /// C-c press cancels the solve (and is used up), anything else is queued.
-fn cancel_requested(queue: &Queue) -> bool {
-    while event::poll(Duration::ZERO).unwrap_or(false) {
+/// A hung-up terminal cancels it too (and sets `stop`).
+fn cancel_requested(queue: &Queue, stop: &AtomicUsize) -> bool {
+    while event_ready(stop).unwrap_or(false) {
         let Ok(e) = event::read() else { return false };
         if let Event::Key(k) = &e {
             let ctrl_c = k.code == KeyCode::Char('c') && k.modifiers.contains(KeyModifiers::CONTROL);
@@ -202,7 +266,7 @@ fn cancel_requested(queue: &Queue) -> bool {
         }
         queue.borrow_mut().push_back(e);
     }
-    false
+    stop.load(Ordering::Relaxed) == HANGUP
 }
 
 /// Events from the terminal (queued ones first). Mouse drags that queued up
@@ -220,8 +284,9 @@ impl TerminalEvents {
         TerminalEvents { queue: Rc::clone(queue), signal: Arc::clone(signal) }
     }
 
-    /// The next event, or `None` once a terminating signal came (waiting
-    /// for input a fifth of a second at a time, so that it is seen).
+    /// The next event, or `None` once a terminating signal came or the
+    /// terminal hung up (waiting for input a fifth of a second at a time,
+    /// so that a signal is seen).
     fn read(&self) -> io::Result<Option<Event>> {
         if let Some(e) = self.queue.borrow_mut().pop_front() {
             return Ok(Some(e));
@@ -230,14 +295,17 @@ impl TerminalEvents {
             if self.signal.load(Ordering::Relaxed) != 0 {
                 return Ok(None);
             }
-            if event::poll(Duration::from_millis(200))? {
+            if event_ready(&self.signal)? {
                 return event::read().map(Some);
+            }
+            if tty_wait(Duration::from_millis(200)) == Tty::Gone {
+                self.signal.store(HANGUP, Ordering::Relaxed);
             }
         }
     }
 
     fn ready(&self) -> io::Result<bool> {
-        Ok(!self.queue.borrow().is_empty() || event::poll(Duration::ZERO)?)
+        Ok(!self.queue.borrow().is_empty() || event_ready(&self.signal)?)
     }
 }
 
