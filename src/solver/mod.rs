@@ -305,15 +305,17 @@ struct Correction {
     prev: Option<(Vec<f64>, f64)>,
 }
 
-/// Round-off floors of vertices at the latest assembly's configuration
+/// Round-off floors at the latest assembly's configuration
 /// ([`Solver::round_off_floor_cached`]).
 #[derive(Clone, Debug, Default)]
 struct FloorCache {
     /// Counts assemblies.
     assembly: u64,
-    /// Per vertex: the assembly its floor is of (`u64::MAX`: none).
+    /// Per element: for each row `r` of its core Hessian `H` (in `(theta1,
+    /// dx, dy, theta2)`), `sum_c |H_rc| m_c` with `m` the magnitudes its
+    /// dofs are read at (see [`floor_row`]), and the assembly it is of.
+    rows: Vec<[f64; 4]>,
     stamp: Vec<u64>,
-    value: Vec<[f64; 3]>,
 }
 
 /// Working vectors of [`Solver::newton_within`] and [`Solver::substep`]
@@ -556,6 +558,8 @@ impl Solver {
     fn assemble(&mut self, q: &[f64], hessian: bool) -> f64 {
         // (the round-off floors known are of the configuration before)
         self.floors.assembly += 1;
+        self.floors.rows.resize(self.elements.len(), [0.0; 4]);
+        self.floors.stamp.resize(self.elements.len(), u64::MAX);
         // (forces alone leave the cached tangent's configuration behind)
         self.chain_fresh = hessian;
         if hessian {
@@ -686,6 +690,7 @@ impl Solver {
         // reads the tangent at their vertex).
         let mut converged = true;
         let mut near = true;
+        let mut last = (usize::MAX, [0.0; 3]);
         for i in 0..r.len() {
             let a = r[i].abs();
             let scale = self.gabs[i] + f[i].abs();
@@ -698,7 +703,11 @@ impl Solver {
             if !converged && a <= 1e-7 * scale + 8.0 * cheap_floor {
                 continue;
             }
-            let floor = self.round_off_floor_cached(i / 3, q)[i % 3];
+            // (a vertex's floors together: its dofs come one after another)
+            if last.0 != i / 3 {
+                last = (i / 3, self.round_off_floor_cached(i / 3, q));
+            }
+            let floor = last.1[i % 3];
             if a > allowed + 8.0 * floor {
                 converged = false;
                 if a > 1e-7 * scale + 64.0 * floor {
@@ -736,6 +745,10 @@ impl Solver {
     /// magnitude each element reads dof `j` at (its chord components and
     /// displacements, as elements see positions only through chords rebuilt
     /// from displacements, or the rotation).
+    /// (The reference for [`Solver::round_off_floor_cached`], which sums
+    /// rows kept per element: this one evaluates the elements again, each
+    /// time, in absolute coordinates.)
+    #[cfg(test)]
     fn round_off_floor(&self, v: usize, u: &[f64]) -> [f64; 3] {
         let atol = self.force_floor();
         let at = |j: usize| self.rest_q[j] + u[j];
@@ -761,20 +774,35 @@ impl Solver {
     }
 
     /// [`Solver::round_off_floor`] at the latest assembly's configuration
-    /// `u`, computed once per vertex and assembly: a converged state's
-    /// residual is taken several times (the last Newton test, the solve's
-    /// report, the next solve's predictor), and near the round-off floor a
-    /// tenth of the dofs may need their floor.
+    /// `u`, from its elements' rows (the same sums, each element's position
+    /// magnitudes added in another order, so equal to rounding), each made
+    /// once per element and assembly. Near the round-off floor a closed
+    /// curve's residual asks for the floors of a few percent of its dofs
+    /// (6% on the benchmark's 10,000-vertex ring), each vertex's two
+    /// elements evaluated again per dof made that residual cost as much as
+    /// an assembly. (Rows written by every assembly would cost it 10%: they
+    /// pay only where a third of the elements are asked for.)
     fn round_off_floor_cached(&mut self, v: usize, u: &[f64]) -> [f64; 3] {
-        if self.floors.stamp.len() != self.n {
-            self.floors.stamp = vec![u64::MAX; self.n];
-            self.floors.value = vec![[0.0; 3]; self.n];
+        let mut acc = [0.0f64; 3];
+        for e in self.elements_at(v) {
+            if self.floors.stamp[e] != self.floors.assembly {
+                let (a, b) = self.pairs[e];
+                let q0 = &self.rest_local[e];
+                let lq = local_q(q0, u, a, b);
+                let ev = evaluate_local(self.model, &self.elements[e], q0, &lq);
+                self.floors.rows[e] = floor_row(&lq, u, a, b, &ev);
+                self.floors.stamp[e] = self.floors.assembly;
+            }
+            let row = &self.floors.rows[e];
+            // (rows 1 and 2 are the chord's, which both ends' x and y read;
+            // the rotation's is row 0 at the element's first vertex, 3 at its last)
+            let theta = if self.pairs[e].0 == v { row[0] } else { row[3] };
+            acc[0] += row[1];
+            acc[1] += row[2];
+            acc[2] += theta;
         }
-        if self.floors.stamp[v] != self.floors.assembly {
-            self.floors.value[v] = self.round_off_floor(v, u);
-            self.floors.stamp[v] = self.floors.assembly;
-        }
-        self.floors.value[v]
+        let atol = self.force_floor();
+        acc.map(|x| atol + f64::EPSILON * x)
     }
 
     /// The elements meeting at vertex `v`: `v - 1` and `v` (element `n - 1`
@@ -2223,6 +2251,19 @@ fn evaluation_floor(lq: &[f64; 6], ev: &element::CoreEvaluation) -> f64 {
     g[0].abs() * (lq[2].abs() + turn) + g[1].abs() * lq[3].abs() + g[2].abs() * lq[4].abs() + g[3].abs() * (lq[5].abs() + turn) + ev.energy.abs()
 }
 
+/// The element's part of the round-off floors of its vertices' dofs (see
+/// [`Solver::round_off_floor`]): for each row `r` of its core Hessian,
+/// `sum_c |H_rc| m_c`, where a rotation is read at its magnitude and a
+/// chord component at the chord's plus both ends' displacements (the
+/// magnitudes a chord `c0 + (u_b - u_a)` rounds at: the dofs' own
+/// magnitudes as seen from either end, summed over both ends).
+#[inline(always)]
+fn floor_row(lq: &[f64; 6], u: &[f64], a: usize, b: usize, ev: &element::CoreEvaluation) -> [f64; 4] {
+    let m = [lq[2].abs(), lq[3].abs() + u[3 * a].abs() + u[3 * b].abs(), lq[4].abs() + u[3 * a + 1].abs() + u[3 * b + 1].abs(), lq[5].abs()];
+    let h = &ev.hess;
+    std::array::from_fn(|r| h[r][0].abs() * m[0] + h[r][1].abs() * m[1] + h[r][2].abs() * m[2] + h[r][3].abs() * m[3])
+}
+
 /// Energy, gradient and core Hessian of the element joining `a` and `b` at
 /// displacements `u` (its rest unknowns `q0`, see [`local_q`]).
 #[inline(always)]
@@ -2496,28 +2537,37 @@ mod tests {
         assert!(!s.follows_continuously(&a, &b));
     }
 
-    /// The cached round-off floors are those of the latest assembly's
-    /// configuration: computed afresh after every assembly, equal to the
-    /// uncached ones.
+    /// The round-off floors summed from the elements' kept rows are those
+    /// of the latest assembly's configuration: equal, to rounding, to the
+    /// floors of the elements evaluated again there (their full 6x6
+    /// Hessians and the dofs' magnitudes from the absolute positions), on
+    /// open and closed curves (the closing element's vertices), at every
+    /// vertex in either order (the rows made for one vertex serve the
+    /// next), after each of several assemblies (none kept from the one
+    /// before).
     #[test]
     fn cached_round_off_floors_follow_the_assembly() {
         let mut rnd = noise(11);
-        let points: Vec<Point> = (0..12).map(|k| Point::new(k as f64, 0.3 * rnd())).collect();
-        let curve = Curve::new(points, false).unwrap();
-        let mut s = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
-        for _ in 0..3 {
-            let u: Vec<f64> = (0..36).map(|_| 0.2 * rnd()).collect();
-            s.assemble(&u, true);
-            for v in [0, 5, 11, 5] {
-                let (cached, fresh) = (s.round_off_floor_cached(v, &u), s.round_off_floor(v, &u));
-                assert_eq!(cached.map(f64::to_bits), fresh.map(f64::to_bits), "vertex {v}");
+        for closed in [false, true] {
+            let points: Vec<Point> = (0..12).map(|k| Point::new(k as f64, 0.3 * rnd() + if closed { (k as f64 - 5.5).powi(2) } else { 0.0 })).collect();
+            let curve = Curve::new(points, closed).unwrap();
+            let mut s = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+            for turn in 0..4 {
+                let u: Vec<f64> = (0..36).map(|_| 0.2 * rnd()).collect();
+                s.assemble(&u, true);
+                let order: Vec<usize> = if turn % 2 == 0 { (0..12).collect() } else { (0..12).rev().collect() };
+                for v in order {
+                    let (cached, fresh) = (s.round_off_floor_cached(v, &u), s.round_off_floor(v, &u));
+                    let atol = s.force_floor();
+                    for k in 0..3 {
+                        let (c, f) = (cached[k] - atol, fresh[k] - atol);
+                        assert!(f > 0.0 && (c - f).abs() <= 1e-12 * f, "closed {closed}, vertex {v}, dof {k}: {cached:?} against {fresh:?}");
+                    }
+                }
             }
         }
     }
 
-    /// A rigid turn of the whole curve by 2 radians changes no relative
-    /// rotation (the cheap bound cannot tell, the exact modes can); turning
-    /// one vertex by 1.4 or 1.6 radians is on either side of the limit.
     #[test]
     fn the_continuity_check_sees_rigid_turns_and_single_vertex_turns() {
         let points: Vec<Point> = (0..5).map(|k| Point::new(k as f64, 0.0)).collect();
