@@ -321,3 +321,33 @@ fn a_terminal_that_hangs_up_without_a_signal_ends_the_editor_with_its_changes_re
     assert!(rescued.state.is_some() && rescued.state != original.state, "the rescue file holds the edited state");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A scene file that does not exist yet is a new one, as in a text editor:
+/// the editor opens the built-in scene under that name, says so, and `:w`
+/// writes it there; a file in a directory that does not exist is refused
+/// before the terminal changes mode.
+#[test]
+fn a_missing_scene_file_opens_as_a_new_one_that_w_writes() {
+    let dir = std::env::temp_dir().join(format!("flexcurve-pty-new-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("new.json");
+    let _ = std::fs::remove_file(&path);
+    let mut s = start(&[path.to_str().unwrap()]);
+    s.wait_for("the new file's note", |sc| braille_cells(sc) >= 10 && sc.contents().contains("new file"));
+    assert!(!path.exists(), "nothing is written before :w");
+    s.send("5k:w\r");
+    s.wait_for("the save", |sc| sc.contents().contains("saved"));
+    s.send("q");
+    assert!(s.wait_exit().success());
+    assert_restored(&s);
+    let saved = flexcurve::scene::Scene::load(&path).expect("the saved scene");
+    let builtin = flexcurve::app::default_scene();
+    assert_eq!(saved.curve, builtin.curve, "the new file is the built-in scene's curve");
+    assert!(saved.state.is_some(), "with the edited state");
+
+    let mut s = start(&[dir.join("nodir/x.json").to_str().unwrap()]);
+    let status = s.wait_exit();
+    assert!(!status.success());
+    assert!(s.screen().contains("nor a directory"), "{}", s.screen());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

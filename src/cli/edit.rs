@@ -46,11 +46,29 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> CliResult {
+    // A scene file that does not exist yet is a new one, as in a text
+    // editor: the built-in scene, which `:w` writes there.
+    let new_file = match &args.scene {
+        Some(p) => match std::fs::metadata(p) {
+            Err(e) if e.kind() == io::ErrorKind::NotFound => {
+                let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+                if !dir.is_dir() {
+                    return Err(super::fail(format!("{}: no such file, nor a directory {} to create it in", p.display(), dir.display())));
+                }
+                true
+            }
+            _ => false,
+        },
+        None => false,
+    };
     let scene = match &args.scene {
-        Some(p) => super::open_scene(p)?.0,
-        None => app::default_scene(),
+        Some(p) if !new_file => super::open_scene(p)?.0,
+        _ => app::default_scene(),
     };
     let mut app = App::new(scene, args.scene.clone())?;
+    if new_file {
+        app.message = Some(app::Message { text: "new file: the built-in scene; :w writes it".into(), error: false });
+    }
     app.set_show_timing(true);
     app.set_monochrome(std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty()));
 
