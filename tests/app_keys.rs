@@ -530,3 +530,33 @@ fn no_op_edits_change_nothing_and_redo_selects_the_edited_vertex() {
     drive(&mut b, keys("u"));
     assert_eq!(b.selected(), 39);
 }
+
+/// A key no command has says so in the status line (as a script writes
+/// it), so that a typo is seen, and changes nothing; a count typed before
+/// it is dropped with it. Digits (a count being typed), modifier keys
+/// alone and keys typed into the command line say nothing.
+#[test]
+fn a_key_without_a_command_says_so_and_changes_nothing() {
+    let mut a = default_app();
+    let before = a.state().clone();
+    drive(&mut a, keys("z"));
+    let m = a.message().expect("a message for z");
+    assert!(m.error && m.text.starts_with("z: no command on this key"), "{m:?}");
+    assert_eq!(a.state(), &before);
+
+    let mut a = default_app();
+    drive(&mut a, keys("5"));
+    assert!(a.message().is_none(), "a digit starts a count: {:?}", a.message());
+    drive(&mut a, vec![code(KeyCode::F(7), KeyModifiers::NONE)]);
+    assert!(a.message().is_some_and(|m| m.text.starts_with("<F7>: no command")), "{:?}", a.message());
+    drive(&mut a, keys("l"));
+    let mut once = default_app();
+    drive(&mut once, keys("l"));
+    assert_eq!(a.state(), once.state(), "the count went with the unbound key: l moved once");
+
+    let mut a = default_app();
+    drive(&mut a, vec![code(KeyCode::Modifier(crossterm::event::ModifierKeyCode::LeftShift), KeyModifiers::SHIFT)]);
+    assert!(a.message().is_none(), "a modifier alone: {:?}", a.message());
+    drive(&mut a, keys(":z"));
+    assert!(a.message().is_none(), "typed into the command line: {:?}", a.message());
+}

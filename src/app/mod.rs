@@ -147,6 +147,17 @@ pub fn default_scene() -> Scene {
     Scene::parse(&text).expect("the built-in scene is valid")
 }
 
+/// How a key press with no command is named in the status line (as key
+/// scripts write it), or `None` for keys that are no command's to have
+/// (modifiers alone, lock and media keys).
+fn unbound_key_name(k: &crossterm::event::KeyEvent) -> Option<String> {
+    use crossterm::event::KeyCode;
+    match k.code {
+        KeyCode::Modifier(_) | KeyCode::Null | KeyCode::CapsLock | KeyCode::NumLock | KeyCode::ScrollLock | KeyCode::Media(_) => None,
+        _ => Some(crate::playback::script::format_key(k).unwrap_or_else(|_| format!("{:?}", k.code))),
+    }
+}
+
 impl App {
     /// Opens a scene: builds the model and solves its constraints and loads
     /// once so the curve starts at an equilibrium. A failing first solve
@@ -231,7 +242,17 @@ impl App {
         if let Some(rec) = &mut self.recording {
             rec.push(event.clone());
         }
-        for (action, count) in self.keys.map_event_all(&self.mode, event) {
+        let actions = self.keys.map_event_all(&self.mode, event);
+        if actions.is_empty() && self.mode == Mode::Normal && self.keys.count.is_none() {
+            // (a digit starts a count; a key no command has says so, so that
+            // a typo, or a script's, is seen: `play --strict` counts it)
+            if let Event::Key(k) = event
+                && let Some(name) = unbound_key_name(k)
+            {
+                self.fail(format!("{name}: no command on this key (? lists them)"));
+            }
+        }
+        for (action, count) in actions {
             update::update(self, action, count);
         }
     }

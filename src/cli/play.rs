@@ -43,7 +43,7 @@ pub struct Args {
     #[arg(long)]
     pub screen: bool,
     /// Exit non-zero, after writing the outputs, if the editor showed an
-    /// error on the way (an unknown command, a failed solve...), each
+    /// error on the way (a key or command that does not exist, a failed solve...), each
     /// listed with the position of its key.
     #[arg(long)]
     pub strict: bool,

@@ -556,7 +556,7 @@ fn modifier_prefix(mods: KeyModifiers, skip_shift: bool) -> Result<String, Strin
     Ok(s)
 }
 
-fn format_key(k: &KeyEvent) -> Result<String, String> {
+pub(crate) fn format_key(k: &KeyEvent) -> Result<String, String> {
     if k.kind != KeyEventKind::Press {
         return Err(format!("key {:?} ({:?}), only presses are replayed", k.code, k.kind));
     }
