@@ -73,6 +73,40 @@ fn help_overlay_scrolled_on_a_small_screen() {
     insta::assert_snapshot!(screen(&mut default_app(), 80, 24, keys("?jjjjj")));
 }
 
+/// On a narrow terminal the help fills the canvas's width (no vertex
+/// marker shows half beside it) and puts each description under its keys,
+/// wrapped, instead of cutting it off at the border.
+#[test]
+fn help_overlay_on_a_narrow_screen() {
+    insta::assert_snapshot!(screen(&mut default_app(), 36, 14, keys("?j")));
+}
+
+/// Scrolling the help stops at its end: one `k` after scrolling past it
+/// moves back at once.
+#[test]
+fn help_scrolling_stops_at_the_end() {
+    let past = format!("?{}", "j".repeat(200));
+    let at_end = screen(&mut default_app(), 80, 24, keys(&past));
+    let back = screen(&mut default_app(), 80, 24, keys(&format!("{past}k")));
+    assert_ne!(at_end, back, "k moves the help back up after j went past its end");
+    assert!(at_end.contains("a moment is applied here"), "the end shows the legend's last line:\n{at_end}");
+}
+
+/// The help's lines fit every width and say everything the one-line form
+/// says, word for word, in order.
+#[test]
+fn help_lines_wrap_to_the_width_and_lose_no_word() {
+    let words = |lines: &[String]| lines.iter().flat_map(|l| l.split_whitespace().map(str::to_string).collect::<Vec<_>>()).collect::<Vec<_>>();
+    let full = flexcurve::app::App::help_lines();
+    for width in [28, 34, 39, 40, 58, 78, 90] {
+        let lines = flexcurve::app::App::help_lines_within(width);
+        for l in &lines {
+            assert!(l.chars().count() <= width, "width {width}: {l:?}");
+        }
+        assert_eq!(words(&lines), words(&full), "width {width}");
+    }
+}
+
 #[test]
 fn a_failed_solve_says_so() {
     // Release vertex 0: nothing holds the curve, so a moment has no

@@ -130,6 +130,8 @@ pub struct App {
     pub(crate) interrupt: Option<Interrupt>,
     /// The canvas area of the last draw (for mouse mapping).
     pub(crate) canvas_area: Cell<Rect>,
+    /// How far the help could scroll at the last draw (`j` stops there).
+    pub(crate) help_max_scroll: Cell<u16>,
 }
 
 /// The built-in scene: a straight open curve of 40 vertices, segments 5
@@ -221,6 +223,7 @@ impl App {
             recording: None,
             interrupt: None,
             canvas_area: Cell::new(Rect::default()),
+            help_max_scroll: Cell::new(u16::MAX),
         };
         app.view = app.fitted_view();
         app.measure_rod();

@@ -141,7 +141,7 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
         }
         Action::HelpScrollDown => {
             if let Mode::Help { scroll } = &mut app.mode {
-                *scroll = scroll.saturating_add(1);
+                *scroll = scroll.saturating_add(1).min(app.help_max_scroll.get());
             }
         }
         Action::HelpScrollUp => {

@@ -353,31 +353,66 @@ impl App {
     }
 
     /// The help text: every command of the table, the `:` commands, the
-    /// mouse and the legend.
+    /// mouse and the legend, as section titles and (keys, what they do).
+    fn help_entries() -> Vec<(String, Option<&'static str>)> {
+        let mut lines = vec![("Keys (a count before a key repeats it: 10l, 5G)".to_string(), None)];
+        lines.extend(COMMANDS.iter().map(|c| (keys_text(c), Some(c.help))));
+        lines.push(("Command line".into(), None));
+        lines.extend(LINE_COMMANDS.iter().map(|(k, h)| (k.to_string(), Some(*h))));
+        lines.push(("Mouse".into(), None));
+        lines.extend(MOUSE.iter().map(|(k, h)| (k.to_string(), Some(*h))));
+        lines.push(("Markers".into(), None));
+        lines.extend(LEGEND.iter().map(|(k, h)| (k.to_string(), Some(*h))));
+        lines
+    }
+
+    /// [`App::help_lines_within`] at full width: one line per entry.
     pub fn help_lines() -> Vec<String> {
-        let mut lines = vec!["Keys (a count before a key repeats it: 10l, 5G)".to_string()];
-        for c in COMMANDS {
-            lines.push(format!("  {:<18} {}", keys_text(c), c.help));
-        }
-        lines.push("Command line".into());
-        for (k, h) in LINE_COMMANDS {
-            lines.push(format!("  {k:<18} {h}"));
-        }
-        lines.push("Mouse".into());
-        for (k, h) in MOUSE {
-            lines.push(format!("  {k:<18} {h}"));
-        }
-        lines.push("Markers".into());
-        for (k, h) in LEGEND {
-            lines.push(format!("  {k:<18} {h}"));
+        Self::help_lines_within(usize::MAX)
+    }
+
+    /// The help text in lines of at most `width` columns: keys in a column
+    /// of 18, their descriptions beside them, wrapped under themselves; on
+    /// a narrow screen (under 40 columns) each description goes under its
+    /// keys instead, indented.
+    pub fn help_lines_within(width: usize) -> Vec<String> {
+        let wrap = |text: &str, first: &str, rest: &str| -> Vec<String> {
+            let options = textwrap::Options::new(width.max(first.len() + 8))
+                .initial_indent(first)
+                .subsequent_indent(rest)
+                .word_splitter(textwrap::WordSplitter::NoHyphenation);
+            textwrap::wrap(text, options).into_iter().map(|l| l.into_owned()).collect()
+        };
+        let mut lines = Vec::new();
+        for (keys, help) in Self::help_entries() {
+            match help {
+                None => lines.extend(wrap(&keys, "", "  ")),
+                Some(help) if width >= 40 => {
+                    let first = format!("  {keys:<18} ");
+                    let rest = " ".repeat(21);
+                    if first.len() > 21 {
+                        // (keys longer than their column: the description below)
+                        lines.push(first.trim_end().to_string());
+                        lines.extend(wrap(help, &rest, &rest));
+                    } else {
+                        lines.extend(wrap(help, &first, &rest));
+                    }
+                }
+                Some(help) => {
+                    lines.push(format!("  {keys}"));
+                    lines.extend(wrap(help, "      ", "      "));
+                }
+            }
         }
         lines
     }
 
     fn draw_help(&self, area: Rect, scroll: u16, buf: &mut Buffer) {
-        let lines = Self::help_lines();
-        let width = area.width.saturating_sub(2).min(90);
-        let height = area.height.saturating_sub(1).min(lines.len() as u16 + 2);
+        // The whole width of a narrow canvas (no marker shows half beside
+        // it), at most 92 columns of a wide one.
+        let width = area.width.min(92);
+        let lines = Self::help_lines_within(usize::from(width.saturating_sub(2)));
+        let height = area.height.min(lines.len() as u16 + 2);
         if width < 4 || height < 3 {
             return;
         }
@@ -385,8 +420,14 @@ impl App {
         let box_area = Rect::new(x, area.y, width, height);
         let visible = height - 2;
         let max_scroll = (lines.len() as u16).saturating_sub(visible);
+        self.help_max_scroll.set(max_scroll);
         let scroll = scroll.min(max_scroll);
-        let title = if max_scroll > 0 { " help: j/k scroll, ? or Esc close " } else { " help: ? or Esc close " };
+        let titles = if max_scroll > 0 {
+            [" help: j/k scroll, ? or Esc close ".to_string(), " help: j/k, Esc ".to_string(), " help ".to_string()]
+        } else {
+            [" help: ? or Esc close ".to_string(), " help: Esc ".to_string(), " help ".to_string()]
+        };
+        let title = fit(usize::from(width.saturating_sub(2)), titles);
         Clear.render(box_area, buf);
         let text: Vec<Line> = lines.into_iter().skip(scroll as usize).map(Line::from).collect();
         Paragraph::new(text).block(Block::bordered().title(title)).render(box_area, buf);
