@@ -80,7 +80,30 @@ fn non_finite_numbers_are_refused_with_a_hint() {
     let text = scene(r#"  "loads": [ { "vertex": 1, "force": [0, "NaN"] } ]"#);
     check(&text, &["string", "NaN"], "\"NaN\"");
     let text = "{ \"version\": 1, \"curve\": { \"points\": [[0, 0], [Infinity, 0]] } }";
-    check(text, &["expected"], "Infinity");
+    check(text, &["expected", "no NaN or Infinity"], "Infinity");
+    let text = "{ \"version\": 1, \"curve\": { \"points\": [[0, 0], [NaN, 0]] } }";
+    check(text, &["no NaN or Infinity"], "NaN");
+    let text = "{ \"version\": 1, \"curve\": { \"points\": [[0, 0], [1, -inf]] } }";
+    check(text, &["no NaN or Infinity"], "-inf");
+    // (a word that is no number, not said to be one)
+    let text = "{ \"version\": 1, \"curve\": { \"points\": [[0, 0], [1, x]] } }";
+    let e = read_err(text);
+    assert!(!e.to_string().contains("NaN"), "{e}");
+}
+
+/// An empty file, or one holding a JSON value other than an object, says
+/// what it holds and what a scene is, rather than serde_json's "EOF while
+/// parsing a value" at column 0 or "expected struct Scene".
+#[test]
+fn an_empty_file_or_a_file_that_is_not_an_object_says_so() {
+    for text in ["", "  \n\t\n"] {
+        let msg = read_err(text).to_string();
+        assert!(msg.starts_with("the file is empty") && msg.contains("JSON object"), "{msg}");
+    }
+    for (text, holds) in [("[1, 2]", "a list"), ("\"hello\"", "string \"hello\""), ("5", "integer `5`"), ("null", "null")] {
+        let msg = read_err(text).to_string();
+        assert!(msg.contains(&format!("the file holds {holds}, not a scene")) && !msg.contains("struct Scene"), "{text}: {msg}");
+    }
 }
 
 #[test]

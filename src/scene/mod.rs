@@ -447,15 +447,30 @@ pub fn parse_dof(name: &str) -> Result<Dof, SceneError> {
     })
 }
 
-/// Turns serde_json's message into one a user can act on: the position goes
-/// to the error's own fields, and number troubles get a hint.
-fn syntax_error(e: serde_json::Error) -> SceneError {
+/// Turns serde_json's message about `text` into one a user can act on:
+/// the position goes to the error's own fields, an empty text and a text
+/// that is not an object say so, and number troubles get a hint.
+fn syntax_error(e: serde_json::Error, text: &str) -> SceneError {
+    if text.trim().is_empty() {
+        return SceneError::Invalid("the file is empty: a scene is a JSON object, {\"version\": 1, \"curve\": ...} (see the README's scene format)".into());
+    }
     let mut message = e.to_string();
     let suffix = format!(" at line {} column {}", e.line(), e.column());
     if let Some(stripped) = message.strip_suffix(&suffix) {
         message = stripped.to_string();
     }
-    if message.contains("number out of range") {
+    // The text from the error's position on (serde_json's column counts
+    // bytes from 1 and stops on the offending character, or just past it).
+    let rest = text.lines().nth(e.line().saturating_sub(1)).map_or("", |l| l.get(e.column().saturating_sub(1)..).unwrap_or(""));
+    let not_a_number = ["nan", "infinity", "-infinity", "inf", "-inf", "-nan"]
+        .iter()
+        .any(|w| rest.get(..w.len()).is_some_and(|r| r.eq_ignore_ascii_case(w)) || rest.get(1..w.len() + 1).is_some_and(|r| r.eq_ignore_ascii_case(w)));
+    if let Some(kind) = message.strip_prefix("invalid type: ").and_then(|m| m.strip_suffix(", expected struct Scene")) {
+        let kind = if kind == "sequence" { "a list" } else { kind };
+        message = format!("the file holds {kind}, not a scene: a scene is a JSON object, {{\"version\": 1, \"curve\": ...}}");
+    } else if (message.contains("expected value") || message.contains("invalid number")) && not_a_number {
+        message.push_str(": JSON has no NaN or Infinity, every number must be finite");
+    } else if message.contains("number out of range") {
         message.push_str(": numbers must be finite, and this one overflows to infinity");
     } else if message.contains("invalid type: string") && message.contains("expected f64") {
         message.push_str(": write numbers without quotes (JSON has no NaN or Infinity)");
@@ -492,7 +507,7 @@ impl Scene {
     /// The scene remembers its text, so that errors of a later
     /// [`Scene::build`] carry their line and column too.
     pub fn parse(text: &str) -> Result<Scene, SceneError> {
-        let mut scene: Scene = serde_json::from_str(text).map_err(syntax_error)?;
+        let mut scene: Scene = serde_json::from_str(text).map_err(|e| syntax_error(e, text))?;
         if scene.version != VERSION {
             return Err(SceneError::at(
                 JsonPath::root().key("version"),
