@@ -232,3 +232,57 @@ fn edited_keeps_a_shape_and_writes_constraints_as_values() {
     let rebuilt = Scene::parse(&json).unwrap().build().unwrap();
     assert_eq!(rebuilt.problem.constraints, loaded.problem.constraints);
 }
+
+/// Saving is atomic where the path is a regular file (or nothing yet), and
+/// replaces nothing else: a symbolic link stays a link and the file it
+/// names gets the text; a file keeps its permissions; a named pipe (as a
+/// device like /dev/null) is written into, not replaced by a file; a
+/// directory is refused by name. (A reviewer's `--out /dev/null` as root
+/// had turned /dev/null into a regular file.)
+#[cfg(unix)]
+#[test]
+fn saving_follows_links_keeps_permissions_and_replaces_no_device() {
+    use std::os::unix::fs::{FileTypeExt, PermissionsExt};
+    let dir = std::env::temp_dir().join(format!("flexcurve-save-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("sub")).unwrap();
+    let write = |p: &std::path::Path, text: &str| flexcurve::scene::write_atomic(p, text.as_bytes());
+
+    // A link, relative, to a file in another directory, through a second link.
+    std::fs::write(dir.join("sub/target.json"), "old").unwrap();
+    std::os::unix::fs::symlink("sub/target.json", dir.join("link1.json")).unwrap();
+    std::os::unix::fs::symlink("link1.json", dir.join("link2.json")).unwrap();
+    write(&dir.join("link2.json"), "new").unwrap();
+    assert!(std::fs::symlink_metadata(dir.join("link2.json")).unwrap().file_type().is_symlink());
+    assert!(std::fs::symlink_metadata(dir.join("link1.json")).unwrap().file_type().is_symlink());
+    assert_eq!(std::fs::read_to_string(dir.join("sub/target.json")).unwrap(), "new");
+    // A dangling link: the file it names is created.
+    std::os::unix::fs::symlink("sub/later.json", dir.join("dangling.json")).unwrap();
+    write(&dir.join("dangling.json"), "made").unwrap();
+    assert_eq!(std::fs::read_to_string(dir.join("sub/later.json")).unwrap(), "made");
+
+    // Permissions stay.
+    let private = dir.join("private.json");
+    std::fs::write(&private, "old").unwrap();
+    std::fs::set_permissions(&private, std::fs::Permissions::from_mode(0o600)).unwrap();
+    write(&private, "new").unwrap();
+    assert_eq!(std::fs::metadata(&private).unwrap().permissions().mode() & 0o777, 0o600);
+    assert_eq!(std::fs::read_to_string(&private).unwrap(), "new");
+
+    // A named pipe is written into (a reader takes the text), and stays one.
+    let fifo = dir.join("pipe");
+    let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    write(&fifo, "through the pipe").unwrap();
+    assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo(), "the pipe was replaced");
+    assert_eq!(reader.join().unwrap(), "through the pipe");
+
+    // A directory is refused, by name.
+    let e = write(&dir.join("sub"), "x").unwrap_err().to_string();
+    assert!(e.contains("sub") && e.contains("directory"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -858,18 +858,33 @@ fn finite_json(v: f64) -> Value {
 }
 
 /// Writes bytes atomically (temporary file in the same directory, fsync,
-/// rename).
+/// rename) where `path` is a regular file or nothing yet. A symbolic link
+/// is followed: the file it points to is replaced and the link stays. An
+/// existing file keeps its permissions (and, where allowed, its owner).
+/// Anything else that exists there (a device such as `/dev/null`, a named
+/// pipe) is written into as it is, not replaced; a directory is refused.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
     use std::io::Write;
     let io = |source| SceneError::Io {
         path: path.display().to_string(),
         source,
     };
-    let dir = path
+    let target = resolve_links(path).map_err(io)?;
+    let existing = std::fs::metadata(&target).ok();
+    if let Some(m) = &existing {
+        if m.is_dir() {
+            return Err(io(std::io::Error::new(std::io::ErrorKind::IsADirectory, "is a directory")));
+        }
+        if !m.is_file() {
+            // (a device or a pipe: what is written goes to it)
+            return std::fs::OpenOptions::new().write(true).open(&target).and_then(|mut f| f.write_all(bytes)).map_err(io);
+        }
+    }
+    let dir = target
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let name = path
+    let name = target
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "scene".into());
@@ -877,11 +892,40 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
         f.write_all(bytes)?;
+        if let Some(m) = &existing {
+            f.set_permissions(m.permissions())?;
+            #[cfg(unix)]
+            {
+                use std::os::unix::fs::MetadataExt;
+                // (only a privileged process may give a file away: elsewhere
+                // the new file is the writer's, as any new file is)
+                let _ = std::os::unix::fs::fchown(&f, Some(m.uid()), Some(m.gid()));
+            }
+        }
         f.sync_all()?;
-        std::fs::rename(&tmp, path)
+        std::fs::rename(&tmp, &target)
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
     }
     result.map_err(io)
+}
+
+/// `path` with symbolic links followed to what they name (which need not
+/// exist yet); at most 40 links, as the kernel allows.
+fn resolve_links(path: &Path) -> std::io::Result<std::path::PathBuf> {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let to = std::fs::read_link(&p)?;
+                p = match p.parent() {
+                    Some(dir) if to.is_relative() => dir.join(to),
+                    _ => to,
+                };
+            }
+            _ => return Ok(p),
+        }
+    }
+    Err(std::io::Error::other("too many levels of symbolic links"))
 }
