@@ -92,6 +92,25 @@ fn help_scrolling_stops_at_the_end() {
     assert!(at_end.contains("a moment is applied here"), "the end shows the legend's last line:\n{at_end}");
 }
 
+/// The help scrolls from where it shows after the terminal grew (a scroll
+/// past the end of a small screen's help is no debt to pay back), by a
+/// page with PageDown, to its ends with G and g.
+#[test]
+fn help_scrolls_from_what_shows_after_a_resize_and_by_pages() {
+    let page = |events: Vec<Event>| screen(&mut default_app(), 80, 24, events);
+    let mut grown = keys("?");
+    grown.extend([Event::Resize(30, 6)]);
+    grown.extend(keys(&"j".repeat(300)));
+    grown.push(Event::Resize(80, 24));
+    let at_end = page(grown.clone());
+    grown.extend(keys("k"));
+    assert_ne!(page(grown), at_end, "one k after growing moves the help");
+    assert_eq!(page(keys("?G")), page(keys(&format!("?{}", "j".repeat(300)))), "G goes to the end");
+    assert_eq!(page(keys("?Gg")), page(keys("?")), "g goes back to the top");
+    let pd = Event::Key(KeyEvent::new(KeyCode::PageDown, KeyModifiers::NONE));
+    assert_eq!(page(vec![key('?'), pd]), page(keys(&format!("?{}", "j".repeat(10)))), "PageDown scrolls ten lines");
+}
+
 /// The help's lines fit every width and say everything the one-line form
 /// says, word for word, in order.
 #[test]

@@ -14,6 +14,9 @@ use super::commands::{COMMANDS, Key, parse_key};
 /// for hours of work.
 pub const MAX_COUNT: usize = 9999;
 
+/// Lines a page key scrolls the help by.
+const HELP_PAGE: usize = 10;
+
 #[derive(Clone, Debug)]
 pub struct Keymap {
     bindings: HashMap<Key, Action>,
@@ -103,6 +106,11 @@ impl Keymap {
                 match key.code {
                     KeyCode::Char('j') | KeyCode::Down => Some((Action::HelpScrollDown, None)),
                     KeyCode::Char('k') | KeyCode::Up => Some((Action::HelpScrollUp, None)),
+                    // (a page is ten lines; the ends are as far as it goes)
+                    KeyCode::PageDown | KeyCode::Char(' ') => Some((Action::HelpScrollDown, Some(HELP_PAGE))),
+                    KeyCode::PageUp => Some((Action::HelpScrollUp, Some(HELP_PAGE))),
+                    KeyCode::End | KeyCode::Char('G') => Some((Action::HelpScrollDown, Some(MAX_COUNT))),
+                    KeyCode::Home | KeyCode::Char('g') => Some((Action::HelpScrollUp, Some(MAX_COUNT))),
                     KeyCode::Char('?') | KeyCode::Char('q') | KeyCode::Esc | KeyCode::Enter => {
                         Some((Action::Help, None))
                     }

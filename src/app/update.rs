@@ -41,6 +41,8 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
     if !matches!(action, Action::MouseDrag { .. } | Action::MouseRelease) {
         app.message = None;
     }
+    // (help scrolling: a line, or the count's lines for a page)
+    let lines = u16::try_from(count.unwrap_or(1).max(1)).unwrap_or(u16::MAX);
     match action {
         Action::MoveLeft => app.move_selected(-n, 0.0),
         Action::MoveRight => app.move_selected(n, 0.0),
@@ -141,12 +143,14 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
         }
         Action::HelpScrollDown => {
             if let Mode::Help { scroll } = &mut app.mode {
-                *scroll = scroll.saturating_add(1).min(app.help_max_scroll.get());
+                *scroll = scroll.saturating_add(lines).min(app.help_max_scroll.get());
             }
         }
         Action::HelpScrollUp => {
             if let Mode::Help { scroll } = &mut app.mode {
-                *scroll = scroll.saturating_sub(1);
+                // (from where the last draw showed it: a terminal grown since
+                // scrolls less far)
+                *scroll = (*scroll).min(app.help_max_scroll.get()).saturating_sub(lines);
             }
         }
         Action::CommandLine => app.mode = Mode::CommandLine(String::new()),
