@@ -560,3 +560,26 @@ fn a_key_without_a_command_says_so_and_changes_nothing() {
     drive(&mut a, keys(":z"));
     assert!(a.message().is_none(), "typed into the command line: {:?}", a.message());
 }
+
+/// On a terminal too small for the editor keys do nothing unseen: an edit
+/// typed there changes nothing and q does not open a quit question nobody
+/// can read; with nothing unsaved q quits, as the screen says.
+#[test]
+fn keys_do_nothing_unseen_on_a_terminal_too_small() {
+    let mut a = default_app();
+    drive(&mut a, keys("k"));
+    assert!(a.is_dirty());
+    let edited = a.state().clone();
+    let mut events = vec![Event::Resize(20, 4)];
+    events.extend(keys("5Kq"));
+    events.push(Event::Resize(80, 24));
+    drive(&mut a, events);
+    assert_eq!(a.state(), &edited, "an edit typed on the small screen changed the curve");
+    assert!(!a.should_quit() && a.mode() == &Mode::Normal, "q on the small screen with unsaved changes");
+
+    let mut a = default_app();
+    let mut events = vec![Event::Resize(20, 4)];
+    events.extend(keys("q"));
+    drive(&mut a, events);
+    assert!(a.should_quit(), "q quits a small screen with nothing unsaved");
+}

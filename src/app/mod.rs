@@ -132,6 +132,9 @@ pub struct App {
     pub(crate) canvas_area: Cell<Rect>,
     /// How far the help could scroll at the last draw (`j` stops there).
     pub(crate) help_max_scroll: Cell<u16>,
+    /// Whether the last draw found the terminal too small for the editor
+    /// (keys then do nothing unseen: only `q` quits, with nothing unsaved).
+    pub(crate) too_small: Cell<bool>,
 }
 
 /// The built-in scene: a straight open curve of 40 vertices, segments 5
@@ -224,6 +227,7 @@ impl App {
             interrupt: None,
             canvas_area: Cell::new(Rect::default()),
             help_max_scroll: Cell::new(u16::MAX),
+            too_small: Cell::new(false),
         };
         app.view = app.fitted_view();
         app.measure_rod();
@@ -244,6 +248,17 @@ impl App {
         }
         if let Some(rec) = &mut self.recording {
             rec.push(event.clone());
+        }
+        if self.too_small.get() && !matches!(event, Event::Resize(..)) {
+            // (nothing shows what a key would do: only q, which the screen
+            // offers when nothing is unsaved)
+            if let Event::Key(k) = event
+                && k.code == crossterm::event::KeyCode::Char('q')
+                && !self.dirty
+            {
+                self.quit = true;
+            }
+            return;
         }
         let actions = self.keys.map_event_all(&self.mode, event);
         if actions.is_empty() && self.mode == Mode::Normal && self.keys.count.is_none() {

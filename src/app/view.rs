@@ -454,12 +454,11 @@ fn round(v: f64, digits: usize) -> String {
 
 impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        if area.width < MIN_WIDTH || area.height < MIN_HEIGHT {
+        self.too_small.set(area.width < MIN_WIDTH || area.height < MIN_HEIGHT);
+        if self.too_small.get() {
             self.canvas_area.set(Rect::default());
-            let text = format!(
-                "terminal too small ({}x{}): flexcurve needs {MIN_WIDTH}x{MIN_HEIGHT}; q quits",
-                area.width, area.height
-            );
+            let then = if self.dirty { "enlarge it to go on (unsaved changes)" } else { "q quits" };
+            let text = format!("terminal too small ({}x{}): flexcurve needs {MIN_WIDTH}x{MIN_HEIGHT}; {then}", area.width, area.height);
             Paragraph::new(text).wrap(Wrap { trim: true }).render(area, buf);
             return;
         }
