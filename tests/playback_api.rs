@@ -308,3 +308,17 @@ fn the_recorder_counts_the_events_the_editor_counts() {
     assert_eq!(app.recorded_events(), recorded.as_slice());
     assert!(recorded.len() < events.len(), "the session has events that do not count");
 }
+
+/// Each error the editor makes counts, the same one made again by another
+/// key too (a reviewer's `zz` counted one); a message left showing while
+/// later keys make no new error counts once.
+#[test]
+fn every_error_made_counts_once() {
+    let count = |keys: &str| playback::run(scene(), keys, (80, 24)).unwrap().errors.len();
+    assert_eq!(count("zz"), 2);
+    assert_eq!(count("z5z"), 2);
+    assert_eq!(count("<F7><F7><F7>"), 3);
+    assert_eq!(count("z5"), 1, "the digit makes no error; z's message still shows");
+    assert_eq!(count("zl"), 1);
+    assert_eq!(count("l"), 0);
+}

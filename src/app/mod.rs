@@ -135,6 +135,8 @@ pub struct App {
     /// Whether the last draw found the terminal too small for the editor
     /// (keys then do nothing unseen: only `q` quits, with nothing unsaved).
     pub(crate) too_small: Cell<bool>,
+    /// Error messages shown since the editor opened (each `fail`).
+    pub(crate) error_count: u64,
 }
 
 /// The built-in scene: a straight open curve of 40 vertices, segments 5
@@ -228,6 +230,7 @@ impl App {
             canvas_area: Cell::new(Rect::default()),
             help_max_scroll: Cell::new(u16::MAX),
             too_small: Cell::new(false),
+            error_count: 0,
         };
         app.view = app.fitted_view();
         app.measure_rod();
@@ -317,6 +320,12 @@ impl App {
 
     pub fn mode(&self) -> &Mode {
         &self.mode
+    }
+
+    /// How many error messages the editor has shown since it opened (one
+    /// shown again unchanged by a later failure counts again).
+    pub fn errors_shown(&self) -> u64 {
+        self.error_count
     }
 
     pub fn message(&self) -> Option<&Message> {

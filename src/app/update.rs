@@ -420,6 +420,7 @@ impl App {
 
     pub(crate) fn fail(&mut self, text: String) {
         self.message = Some(Message { text, error: true });
+        self.error_count += 1;
     }
 
     pub(crate) fn info(&mut self, text: impl Into<String>) {

@@ -54,8 +54,8 @@ pub struct Playback {
     /// Whether the script made the editor quit (on its last step).
     pub quit: bool,
     /// The errors the editor showed, each with the position of the key
-    /// that led to it (an error shown again on the next key, unchanged,
-    /// counts once).
+    /// that led to it (an error message left showing by later keys counts
+    /// once; the same error made again by another key counts again).
     pub errors: Vec<(Pos, String)>,
 }
 
@@ -143,8 +143,8 @@ struct Shared {
     /// The position of the event being handled, until a draw after it.
     at: Option<Pos>,
     errors: Vec<(Pos, String)>,
-    /// The error shown at the last draw.
-    shown: Option<String>,
+    /// The editor's count of errors shown, at the last draw.
+    shown: u64,
 }
 
 /// Feeds the script's events to the run loop; takes a snapshot of the last
@@ -232,12 +232,12 @@ pub fn run(scene: Scene, script: impl IntoScript, size: (u16, u16)) -> Result<Pl
         // (the "solving..." frame comes before the event is handled)
         if !app.is_busy() {
             let error = app.message().filter(|m| m.error).map(|m| m.text.clone());
-            if let (Some(at), Some(text)) = (s.at.take(), &error)
-                && s.shown.as_ref() != Some(text)
+            if let (Some(at), Some(text)) = (s.at.take(), error)
+                && app.errors_shown() > s.shown
             {
-                s.errors.push((at, text.clone()));
+                s.errors.push((at, text));
             }
-            s.shown = error;
+            s.shown = app.errors_shown();
         }
     };
     app::run(&mut terminal, &mut app, &mut source, &mut observer)?;
