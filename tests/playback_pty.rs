@@ -297,12 +297,12 @@ fn a_terminal_that_hangs_up_without_a_signal_ends_the_editor_with_its_changes_re
     let Session { master, writer, mut child, .. } = s;
     drop(writer);
     drop(master);
-    let start = Instant::now();
+    let began = Instant::now();
     let status = loop {
         if let Some(status) = child.try_wait().unwrap() {
             break status;
         }
-        if start.elapsed() > PATIENCE {
+        if began.elapsed() > PATIENCE {
             // the shell's child is the editor: stop both
             if let Some(pid) = child.process_id() {
                 let children = std::fs::read_to_string(format!("/proc/{pid}/task/{pid}/children")).unwrap_or_default();
@@ -319,6 +319,11 @@ fn a_terminal_that_hangs_up_without_a_signal_ends_the_editor_with_its_changes_re
     let rescued = flexcurve::scene::Scene::load(&rescue).unwrap_or_else(|e| panic!("no rescue file ({e}); exit status {status:?}"));
     let original = flexcurve::scene::Scene::load(&scene).unwrap();
     assert!(rescued.state.is_some() && rescued.state != original.state, "the rescue file holds the edited state");
+    // The next editor on the scene points to it.
+    let mut s = start(&[scene.to_str().unwrap()]);
+    s.wait_for("the rescue file's note", |sc| sc.contents().contains("holds unsaved changes"));
+    s.send("q");
+    assert!(s.wait_exit().success());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

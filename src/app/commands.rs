@@ -72,7 +72,7 @@ pub const COMMANDS: &[Command] = &[
 pub const LINE_COMMANDS: &[(&str, &str)] = &[
     (":w", "save to the scene's file"),
     (":w FILE", "save to FILE (it becomes the scene's file)"),
-    (":wq", "save and quit"),
+    (":wq :x", "save and quit"),
     (":q", "quit (asks when there are unsaved changes)"),
     (":q!", "quit without saving"),
     (":N", "select vertex N (a number)"),

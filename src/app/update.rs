@@ -609,7 +609,7 @@ impl App {
             ("q!", None) => self.quit = true,
             _ => match cmd.parse::<usize>() {
                 Ok(v) if arg.is_none() => self.goto_vertex(v),
-                _ => self.fail(format!("unknown command \":{line}\": try :w, :w FILE, :wq, :q, :q! or :N")),
+                _ => self.fail(format!("unknown command \":{line}\": try :w, :w FILE, :wq, :x, :q, :q! or :N")),
             },
         }
     }

@@ -69,6 +69,13 @@ pub fn run(args: &Args) -> CliResult {
     if new_file {
         app.message = Some(app::Message { text: "new file: the built-in scene; :w writes it".into(), error: false });
     }
+    // (a rescue left by an editor a signal or a hang-up ended: a later one
+    // would overwrite it)
+    let left = rescue_path(args.scene.as_deref());
+    if app.message.is_none() && left.is_file() {
+        let text = format!("{} holds unsaved changes of an earlier session: open it to take them back", left.display());
+        app.message = Some(app::Message { text, error: false });
+    }
     app.set_show_timing(true);
     app.set_monochrome(std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty()));
 
