@@ -269,17 +269,25 @@ fn saving_follows_links_keeps_permissions_and_replaces_no_device() {
     assert_eq!(std::fs::metadata(&private).unwrap().permissions().mode() & 0o777, 0o600);
     assert_eq!(std::fs::read_to_string(&private).unwrap(), "new");
 
-    // A named pipe is written into (a reader takes the text), and stays one.
+    // A named pipe is written into (its reader gets the text), and stays
+    // one. (The reader holds it open for reading and writing, which never
+    // waits, so it is there before the write.)
     let fifo = dir.join("pipe");
     let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
     assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o600) }, 0);
-    let reader = {
-        let fifo = fifo.clone();
-        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
-    };
+    let mut reader = std::fs::OpenOptions::new().read(true).write(true).open(&fifo).unwrap();
     write(&fifo, "through the pipe").unwrap();
     assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo(), "the pipe was replaced");
-    assert_eq!(reader.join().unwrap(), "through the pipe");
+    let mut got = [0u8; 16];
+    std::io::Read::read_exact(&mut reader, &mut got).unwrap();
+    assert_eq!(&got, b"through the pipe");
+    drop(reader);
+
+    // A pipe nobody reads is an error, at once (no wait an editor could not
+    // leave), and stays a pipe.
+    let e = write(&fifo, "nobody").unwrap_err().to_string();
+    assert!(e.contains("pipe") && e.contains("no process reads"), "{e}");
+    assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
 
     // A directory is refused, by name.
     let e = write(&dir.join("sub"), "x").unwrap_err().to_string();

@@ -877,7 +877,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
         }
         if !m.is_file() {
             // (a device or a pipe: what is written goes to it)
-            return std::fs::OpenOptions::new().write(true).open(&target).and_then(|mut f| f.write_all(bytes)).map_err(io);
+            return write_into(&target, bytes).map_err(io);
         }
     }
     let dir = target
@@ -909,6 +909,36 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
         let _ = std::fs::remove_file(&tmp);
     }
     result.map_err(io)
+}
+
+/// Writes `bytes` into the device or pipe at `path`. A pipe nobody reads
+/// is an error, not a wait: opening it without blocking fails then (an
+/// editor waiting there would not even see a signal), and once open its
+/// writes block again as usual.
+fn write_into(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut options = std::fs::OpenOptions::new();
+    options.write(true);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::OpenOptionsExt;
+        options.custom_flags(libc::O_NONBLOCK);
+    }
+    let mut f = options.open(path).map_err(|e| match e.raw_os_error() {
+        #[cfg(unix)]
+        Some(libc::ENXIO) => std::io::Error::other("a pipe that no process reads"),
+        _ => e,
+    })?;
+    #[cfg(unix)]
+    {
+        use std::os::fd::AsRawFd;
+        // SAFETY: fcntl on a descriptor this function owns.
+        let flags = unsafe { libc::fcntl(f.as_raw_fd(), libc::F_GETFL) };
+        if flags == -1 || unsafe { libc::fcntl(f.as_raw_fd(), libc::F_SETFL, flags & !libc::O_NONBLOCK) } == -1 {
+            return Err(std::io::Error::last_os_error());
+        }
+    }
+    f.write_all(bytes)
 }
 
 /// `path` with symbolic links followed to what they name (which need not
