@@ -576,6 +576,11 @@ fn keys_do_nothing_unseen_on_a_terminal_too_small() {
     drive(&mut a, events);
     assert_eq!(a.state(), &edited, "an edit typed on the small screen changed the curve");
     assert!(!a.should_quit() && a.mode() == &Mode::Normal, "q on the small screen with unsaved changes");
+    // (what the small screen says, whole, in 4 rows of 20)
+    let mut terminal = Terminal::new(TestBackend::new(20, 4)).unwrap();
+    terminal.draw(|f| f.render_widget(&a, f.area())).unwrap();
+    let text: String = terminal.backend().buffer().content().iter().map(|c| c.symbol()).collect();
+    assert!(text.contains("enlarge it (unsaved") && text.contains("changes)"), "{text}");
 
     let mut a = default_app();
     let mut events = vec![Event::Resize(20, 4)];

@@ -356,3 +356,23 @@ fn a_missing_scene_file_opens_as_a_new_one_that_w_writes() {
     assert!(s.screen().contains("nor a directory"), "{}", s.screen());
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A rescue never overwrites an earlier one not taken back yet: the next
+/// goes to NAME.rescue-2.json, and so on (a reviewer lost a first rescue
+/// to a second crash).
+#[test]
+fn a_rescue_takes_the_first_free_name() {
+    use flexcurve::cli::edit::rescue_path;
+    let dir = std::env::temp_dir().join(format!("flexcurve-rescue-names-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("ring.json");
+    assert_eq!(rescue_path(Some(&scene)), dir.join("ring.rescue.json"));
+    std::fs::write(dir.join("ring.rescue.json"), "{}").unwrap();
+    assert_eq!(rescue_path(Some(&scene)), dir.join("ring.rescue-2.json"));
+    std::fs::write(dir.join("ring.rescue-2.json"), "{}").unwrap();
+    assert_eq!(rescue_path(Some(&scene)), dir.join("ring.rescue-3.json"));
+    if !std::path::Path::new("flexcurve-rescue.json").exists() {
+        assert_eq!(rescue_path(None), std::path::PathBuf::from("flexcurve-rescue.json"));
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -457,8 +457,9 @@ impl Widget for &App {
         self.too_small.set(area.width < MIN_WIDTH || area.height < MIN_HEIGHT);
         if self.too_small.get() {
             self.canvas_area.set(Rect::default());
-            let then = if self.dirty { "enlarge it to go on (unsaved changes)" } else { "q quits" };
-            let text = format!("terminal too small ({}x{}): flexcurve needs {MIN_WIDTH}x{MIN_HEIGHT}; {then}", area.width, area.height);
+            // (short enough for 4 rows of 20 columns)
+            let then = if self.dirty { "enlarge it (unsaved changes)" } else { "q quits" };
+            let text = format!("terminal too small ({}x{}): needs {MIN_WIDTH}x{MIN_HEIGHT}; {then}", area.width, area.height);
             Paragraph::new(text).wrap(Wrap { trim: true }).render(area, buf);
             return;
         }

@@ -69,11 +69,13 @@ pub fn run(args: &Args) -> CliResult {
     if new_file {
         app.message = Some(app::Message { text: "new file: the built-in scene; :w writes it".into(), error: false });
     }
-    // (a rescue left by an editor a signal or a hang-up ended: a later one
-    // would overwrite it)
-    let left = rescue_path(args.scene.as_deref());
-    if app.message.is_none() && left.is_file() {
-        let text = format!("{} holds unsaved changes of an earlier session: open it to take them back", left.display());
+    // (rescues left by editors a signal or a hang-up ended)
+    let left: Vec<PathBuf> = rescue_paths(args.scene.as_deref()).into_iter().filter(|p| p.is_file()).collect();
+    if app.message.is_none()
+        && let Some(last) = left.last()
+    {
+        let more = if left.len() > 1 { format!(" (the latest of {} rescues)", left.len()) } else { String::new() };
+        let text = format!("{} holds unsaved changes of an earlier session{more}: open it to take them back", last.display());
         app.message = Some(app::Message { text, error: false });
     }
     app.set_show_timing(true);
@@ -164,15 +166,24 @@ const HANGUP: usize = usize::MAX;
 
 /// Where unsaved changes go when a signal ends the editor: beside the
 /// scene's file (`NAME.rescue.json`), or `flexcurve-rescue.json` in the
-/// working directory for a scene without one.
+/// working directory for a scene without one; where that is taken (a
+/// rescue not taken back yet), the first free of `NAME.rescue-2.json`,
+/// `-3`... (up to 99), so that no rescue overwrites another.
 pub fn rescue_path(scene: Option<&Path>) -> PathBuf {
-    match scene {
+    let all = rescue_paths(scene);
+    all.iter().find(|p| !p.exists()).unwrap_or(&all[all.len() - 1]).clone()
+}
+
+/// Every name [`rescue_path`] may give, in its order.
+fn rescue_paths(scene: Option<&Path>) -> Vec<PathBuf> {
+    let (dir, stem) = match scene {
         Some(p) => {
             let stem = p.file_stem().map_or_else(|| "scene".into(), |s| s.to_string_lossy().into_owned());
-            p.with_file_name(format!("{stem}.rescue.json"))
+            (p.parent().map(Path::to_path_buf).unwrap_or_default(), format!("{stem}.rescue"))
         }
-        None => PathBuf::from("flexcurve-rescue.json"),
-    }
+        None => (PathBuf::new(), "flexcurve-rescue".to_string()),
+    };
+    (1..=99).map(|k| dir.join(if k == 1 { format!("{stem}.json") } else { format!("{stem}-{k}.json") })).collect()
 }
 
 /// Saves unsaved changes to the rescue file (atomically) after signal
