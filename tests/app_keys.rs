@@ -554,6 +554,17 @@ fn a_key_without_a_command_says_so_and_changes_nothing() {
     drive(&mut once, keys("l"));
     assert_eq!(a.state(), once.state(), "the count went with the unbound key: l moved once");
 
+    // Alt with a key that has no command either: neither an Alt binding nor
+    // Esc typed before a key, so it says so (Alt with a bound key is Esc
+    // then that key, see esc_typed_just_before_a_key_still_counts_as_both).
+    let mut a = default_app();
+    drive(&mut a, vec![code(KeyCode::Char('x'), KeyModifiers::CONTROL | KeyModifiers::ALT)]);
+    assert!(a.message().is_some_and(|m| m.text.starts_with("<C-A-x>: no command")), "{:?}", a.message());
+    drive(&mut a, vec![code(KeyCode::Char('5'), KeyModifiers::ALT), key('l')]);
+    let mut five = default_app();
+    drive(&mut five, keys("5l"));
+    assert_eq!(a.state(), five.state(), "Esc typed just before 5l still moves 5 steps");
+
     let mut a = default_app();
     drive(&mut a, vec![code(KeyCode::Modifier(crossterm::event::ModifierKeyCode::LeftShift), KeyModifiers::SHIFT)]);
     assert!(a.message().is_none(), "a modifier alone: {:?}", a.message());

@@ -80,9 +80,13 @@ impl Keymap {
                 let mut plain = *k;
                 plain.modifiers -= KeyModifiers::ALT;
                 self.count = None;
-                let mut out = vec![(Action::Cancel, None)];
-                out.extend(self.map_event(mode, &Event::Key(plain)));
-                return out;
+                let Some(then) = self.map_event(mode, &Event::Key(plain)) else {
+                    // A digit after Esc starts a count (a Cancel after it
+                    // would clear it); a key with no command, Alt or not,
+                    // is reported as one.
+                    return Vec::new();
+                };
+                return vec![(Action::Cancel, None), then];
             }
         }
         self.map_event(mode, event).into_iter().collect()
