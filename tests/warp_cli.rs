@@ -117,6 +117,8 @@ fn bad_input_is_refused_clearly() {
         (&["scene.json", "in.png", "--width", "-3"], "ribbon width"),
         (&["missing.json", "in.png", "--width", "4"], "missing.json"),
         (&["scene.json", "in.png", "--width", "4", "--scale", "1000"], "--scale"),
+        // (past what a picture's side can count: said as too large, not as an empty view)
+        (&["scene.json", "in.png", "--width", "4", "--scale", "1e12"], "far too large: pass a smaller scale"),
         (&["scene.json", "in.png", "--width", "4", "--rows", "0"], "rows"),
     ];
     for (args, needle) in cases {

@@ -89,6 +89,8 @@ pub enum WarpError {
     Resolution { columns: usize, rows: usize },
     #[error("the view must be a non-empty world rectangle on at least one pixel, got {0}")]
     View(String),
+    #[error("the picture would be {width}x{height} pixels, far too large: pass a smaller scale")]
+    TooLarge { width: f64, height: f64 },
     #[error("{path}: {message}")]
     Image { path: String, message: String },
     #[error(transparent)]

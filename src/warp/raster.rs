@@ -188,7 +188,7 @@ impl View {
         let width = need_w.ceil().max(1.0);
         let height = need_h.ceil().max(1.0);
         if width > u32::MAX as f64 || height > u32::MAX as f64 {
-            return Err(WarpError::View(format!("{width}x{height} pixels")));
+            return Err(WarpError::TooLarge { width, height });
         }
         let half_w = width / scale / 2.0;
         let half_h = height / scale / 2.0;
