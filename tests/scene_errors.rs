@@ -380,3 +380,13 @@ fn a_scene_changed_after_loading_names_the_field_without_a_stale_position() {
     let e = load_text("changed2.json", &text.replace("\"y\"]", "\"z\"]")).build().unwrap_err();
     assert_eq!(e.position(), Some(position_of(&text.replace("\"y\"]", "\"z\"]"), "\"z\"")), "{e}");
 }
+
+/// A shape whose finite sizes make its points overflow says so at the
+/// shape, naming its sizes (it blamed "curve point 0" as not a number).
+#[test]
+fn a_shape_too_large_for_floating_point_says_so() {
+    for amplitude in ["1e200", "1e308"] {
+        let text = format!("{{\n  \"version\": 1,\n  \"curve\": {{ \"shape\": \"sine\", \"vertices\": 81, \"length\": 80, \"amplitude\": {amplitude} }}\n}}");
+        check(&text, &["overflow", "amplitude", "too large"], "\"sine\"");
+    }
+}

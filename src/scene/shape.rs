@@ -349,6 +349,15 @@ pub fn sample(kind: ShapeKind, vertices: usize, p: &ShapeParams) -> Result<Vec<P
             resample_param(f, n)
         }
     };
+    // Finite parameters whose points (or the arc lengths they are spaced
+    // by) overflow: the sizes are too large, whichever point shows it.
+    if pts.iter().any(|q: &Point| !(q.x.is_finite() && q.y.is_finite())) {
+        let sizes: Vec<&str> = required.iter().chain(optional).copied().filter(|n| p.present().contains(n) && *n != "vertices").collect();
+        return Err(err(
+            "shape",
+            format!("the {}'s points overflow: its sizes ({}) are too large for floating point", kind.name(), sizes.join(", ")),
+        ));
+    }
     Ok(pts)
 }
 
