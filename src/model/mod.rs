@@ -93,7 +93,6 @@ impl Curve {
         Ok(curve)
     }
 
-
     pub fn points(&self) -> &[Point] {
         &self.points
     }

@@ -307,13 +307,14 @@ struct Correction {
 
 /// Round-off floors at the latest assembly's configuration
 /// ([`Solver::round_off_floor_cached`]).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 struct FloorCache {
     /// Counts assemblies.
     assembly: u64,
     /// Per element: for each row `r` of its core Hessian `H` (in `(theta1,
     /// dx, dy, theta2)`), `sum_c |H_rc| m_c` with `m` the magnitudes its
-    /// dofs are read at (see [`floor_row`]), and the assembly it is of.
+    /// dofs are read at (see [`floor_row`]), and the assembly it is of
+    /// (`u64::MAX`: none); sized when the solver is made.
     rows: Vec<[f64; 4]>,
     stamp: Vec<u64>,
 }
@@ -371,6 +372,7 @@ impl Solver {
                 [0.0, 0.0, rest_q[3 * a + 2], pb.x - pa.x, pb.y - pa.y, rest_q[3 * b + 2]]
             })
             .collect();
+        let floors = FloorCache { assembly: 0, rows: vec![[0.0; 4]; elements.len()], stamp: vec![u64::MAX; elements.len()] };
         Ok(Solver {
             model,
             n,
@@ -406,7 +408,7 @@ impl Solver {
             reuse_residual: true,
             shift_exponent: (SHIFT_EXPONENT_START, false),
             split_saddles: (false, false),
-            floors: FloorCache::default(),
+            floors,
         })
     }
 
@@ -558,8 +560,6 @@ impl Solver {
     fn assemble(&mut self, q: &[f64], hessian: bool) -> f64 {
         // (the round-off floors known are of the configuration before)
         self.floors.assembly += 1;
-        self.floors.rows.resize(self.elements.len(), [0.0; 4]);
-        self.floors.stamp.resize(self.elements.len(), u64::MAX);
         // (forces alone leave the cached tangent's configuration behind)
         self.chain_fresh = hessian;
         if hessian {
