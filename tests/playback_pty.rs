@@ -229,6 +229,33 @@ fn find_marker(screen: &str) -> Option<(u16, u16)> {
     None
 }
 
+/// A copy of the closed test scene as `ring.json` in a fresh directory of
+/// its own (`tag` names it), with where its rescue file goes.
+fn ring_scene(tag: &str) -> (std::path::PathBuf, std::path::PathBuf, std::path::PathBuf) {
+    let dir = std::env::temp_dir().join(format!("flexcurve-pty-{tag}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("ring.json");
+    std::fs::copy("tests/scripts/closed.json", &scene).unwrap();
+    let rescue = dir.join("ring.rescue.json");
+    (dir, scene, rescue)
+}
+
+/// Waits for the ring, then moves vertex 6 up and waits for the drawing
+/// to change and the scene to show it is modified.
+fn edit_the_ring(s: &mut Session) {
+    s.wait_for("the closed curve", |sc| braille_cells(sc) >= 10);
+    let before = s.screen();
+    s.send("6G3K");
+    s.wait_for("the edit", |sc| sc.contents() != before && sc.contents().contains("[+]"));
+}
+
+/// The rescue file is a scene holding a state other than the scene file's.
+fn assert_rescued(rescue: &std::path::Path, scene: &std::path::Path, context: &str) {
+    let rescued = flexcurve::scene::Scene::load(rescue).unwrap_or_else(|e| panic!("no rescue file ({e}); {context}"));
+    let original = flexcurve::scene::Scene::load(scene).unwrap();
+    assert!(rescued.state.is_some() && rescued.state != original.state, "the rescue file holds the edited state");
+}
+
 /// A terminating signal ends the editor as quitting does: the terminal is
 /// restored (the default action would leave it raw, on the alternate
 /// screen, with mouse capture on: a reviewer's `kill -TERM` did), and
@@ -237,19 +264,14 @@ fn find_marker(screen: &str) -> Option<(u16, u16)> {
 /// no rescue file is written. Either way the exit status says it stopped.
 #[test]
 fn a_terminating_signal_restores_the_terminal_and_rescues_unsaved_changes() {
-    let dir = std::env::temp_dir().join(format!("flexcurve-pty-signal-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let scene = dir.join("ring.json");
-    std::fs::copy("tests/scripts/closed.json", &scene).unwrap();
-    let rescue = dir.join("ring.rescue.json");
+    let (dir, scene, rescue) = ring_scene("signal");
     for (signal, edit) in [(libc::SIGTERM, true), (libc::SIGHUP, false)] {
         let _ = std::fs::remove_file(&rescue);
         let mut s = start(&[scene.to_str().unwrap()]);
-        s.wait_for("the closed curve", |sc| braille_cells(sc) >= 10);
         if edit {
-            let before = s.screen();
-            s.send("6G3K");
-            s.wait_for("the edit", |sc| sc.contents() != before && sc.contents().contains("[+]"));
+            edit_the_ring(&mut s);
+        } else {
+            s.wait_for("the closed curve", |sc| braille_cells(sc) >= 10);
         }
         let pid = s.child.process_id().expect("the editor's process id");
         assert_eq!(unsafe { libc::kill(pid as i32, signal) }, 0);
@@ -260,8 +282,7 @@ fn a_terminating_signal_restores_the_terminal_and_rescues_unsaved_changes() {
         let original = flexcurve::scene::Scene::load(&scene).unwrap();
         assert_eq!(original, flexcurve::scene::Scene::load(std::path::Path::new("tests/scripts/closed.json")).unwrap(), "the scene's own file is untouched");
         if edit {
-            let rescued = flexcurve::scene::Scene::load(&rescue).expect("the rescue file is a scene");
-            assert!(rescued.state.is_some() && rescued.state != original.state, "the rescue file holds the edited state");
+            assert_rescued(&rescue, &scene, &format!("signal {signal}"));
         }
     }
     std::fs::remove_dir_all(&dir).unwrap();
@@ -278,18 +299,11 @@ fn a_terminating_signal_restores_the_terminal_and_rescues_unsaved_changes() {
 /// the editor to be left running.
 #[test]
 fn a_terminal_that_hangs_up_without_a_signal_ends_the_editor_with_its_changes_rescued() {
-    let dir = std::env::temp_dir().join(format!("flexcurve-pty-hangup-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let scene = dir.join("ring.json");
-    std::fs::copy("tests/scripts/closed.json", &scene).unwrap();
-    let rescue = dir.join("ring.rescue.json");
+    let (dir, scene, rescue) = ring_scene("hangup");
     let hang_up = Arc::new(AtomicBool::new(false));
     let script = "trap '' HUP; \"$0\" \"$@\"";
     let mut s = start_program("sh", &["-c", script, env!("CARGO_BIN_EXE_flexcurve"), scene.to_str().unwrap()], Some(Arc::clone(&hang_up)));
-    s.wait_for("the closed curve", |sc| braille_cells(sc) >= 10);
-    let before = s.screen();
-    s.send("6G3K");
-    s.wait_for("the edit", |sc| sc.contents() != before && sc.contents().contains("[+]"));
+    edit_the_ring(&mut s);
     // The reader lets go of the pty after the next output; the test's own
     // ends go now: the editor's terminal has nothing on its other side.
     hang_up.store(true, Ordering::SeqCst);
@@ -316,9 +330,7 @@ fn a_terminal_that_hangs_up_without_a_signal_ends_the_editor_with_its_changes_re
         thread::sleep(Duration::from_millis(20));
     };
     assert!(!status.success(), "exit status {status:?}");
-    let rescued = flexcurve::scene::Scene::load(&rescue).unwrap_or_else(|e| panic!("no rescue file ({e}); exit status {status:?}"));
-    let original = flexcurve::scene::Scene::load(&scene).unwrap();
-    assert!(rescued.state.is_some() && rescued.state != original.state, "the rescue file holds the edited state");
+    assert_rescued(&rescue, &scene, &format!("exit status {status:?}"));
     // The next editor on the scene points to it.
     let mut s = start(&[scene.to_str().unwrap()]);
     s.wait_for("the rescue file's note", |sc| sc.contents().contains("holds unsaved changes"));
