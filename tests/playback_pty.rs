@@ -175,8 +175,7 @@ fn a_scene_file_opens_and_q_quits_at_once_when_nothing_changed() {
 
 #[test]
 fn a_recorded_session_replays_to_the_state_it_saved() {
-    let dir = std::env::temp_dir().join(format!("flexcurve-pty-record-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("record");
     let keys = dir.join("session.keys");
     let saved = dir.join("saved.json");
     let mut s = start(&["tests/scripts/closed.json", "--record", keys.to_str().unwrap()]);
@@ -229,11 +228,17 @@ fn find_marker(screen: &str) -> Option<(u16, u16)> {
     None
 }
 
-/// A copy of the closed test scene as `ring.json` in a fresh directory of
-/// its own (`tag` names it), with where its rescue file goes.
-fn ring_scene(tag: &str) -> (std::path::PathBuf, std::path::PathBuf, std::path::PathBuf) {
+/// A directory of this test process's own, `tag` naming it.
+fn temp_dir(tag: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("flexcurve-pty-{tag}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// A copy of the closed test scene as `ring.json` in a directory of its
+/// own (see [`temp_dir`]), with where its rescue file goes.
+fn ring_scene(tag: &str) -> (std::path::PathBuf, std::path::PathBuf, std::path::PathBuf) {
+    let dir = temp_dir(tag);
     let scene = dir.join("ring.json");
     std::fs::copy("tests/scripts/closed.json", &scene).unwrap();
     let rescue = dir.join("ring.rescue.json");
@@ -345,8 +350,7 @@ fn a_terminal_that_hangs_up_without_a_signal_ends_the_editor_with_its_changes_re
 /// before the terminal changes mode.
 #[test]
 fn a_missing_scene_file_opens_as_a_new_one_that_w_writes() {
-    let dir = std::env::temp_dir().join(format!("flexcurve-pty-new-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("new");
     let path = dir.join("new.json");
     let _ = std::fs::remove_file(&path);
     let mut s = start(&[path.to_str().unwrap()]);
@@ -375,8 +379,7 @@ fn a_missing_scene_file_opens_as_a_new_one_that_w_writes() {
 #[test]
 fn a_rescue_takes_the_first_free_name() {
     use flexcurve::cli::edit::rescue_path;
-    let dir = std::env::temp_dir().join(format!("flexcurve-rescue-names-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = temp_dir("rescue-names");
     let scene = dir.join("ring.json");
     assert_eq!(rescue_path(Some(&scene)), dir.join("ring.rescue.json"));
     std::fs::write(dir.join("ring.rescue.json"), "{}").unwrap();
