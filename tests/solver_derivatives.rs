@@ -83,6 +83,34 @@ fn element_gradient_and_hessian_match_central_differences() {
 /// The paper's eq. (5) for Psi = 0: end moments EI/l0 (4 tb1 + 2 tb2) and
 /// EI/l0 (2 tb1 + 4 tb2) for a straight element whose ends rotate, and
 /// N = EA/l0 (l - l0) for a stretch (no bending).
+/// The assembly evaluates the co-rotational models' elements four at a
+/// time, side by side: each gets the bits it gets alone (rotations past
+/// 2 pi included, where some lanes need wrapping and some not).
+#[test]
+fn four_elements_side_by_side_give_the_bits_of_each_alone() {
+    use element::{Evaluated, Lane};
+    let mut rng = Rng::new(11);
+    for _ in 0..200 {
+        let four: Vec<_> = (0..4).map(|_| random_element(&mut rng)).collect();
+        let core: [[f64; 4]; 4] = std::array::from_fn(|k| element::core_of(&four[k].1));
+        for model in [ModelKind::Nonlinear, ModelKind::Corotational] {
+            let rests = [&four[0].0, &four[1].0, &four[2].0, &four[3].0];
+            let lanes = element::evaluate_core4(model == ModelKind::Nonlinear, rests, &core).arrays();
+            for (k, (rest, _, q0, _)) in four.iter().enumerate() {
+                let alone = element::evaluate_core(model, rest, &core[k], &element::core_of(q0));
+                let lane = Lane(&lanes, k);
+                assert_eq!(lane.energy().to_bits(), alone.energy.to_bits(), "{model:?} lane {k}: energy");
+                for r in 0..4 {
+                    assert_eq!(lane.grad(r).to_bits(), alone.grad[r].to_bits(), "{model:?} lane {k}: gradient {r}");
+                    for c in 0..4 {
+                        assert_eq!(lane.hess(r, c).to_bits(), alone.hess[r][c].to_bits(), "{model:?} lane {k}: Hessian ({r}, {c})");
+                    }
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn element_forces_are_the_textbook_beam_end_forces() {
     let mat = Material { e: 2.0, g: 1.0, a: 3.0, i: 0.5, theory: Theory::EulerBernoulli };

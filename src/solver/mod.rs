@@ -46,7 +46,7 @@ use std::fmt;
 
 use crate::model::{Constraints, Curve, Load, Material, ModelError, ModelKind, Problem, State, load_vector_into};
 use blocks::{BlockTridiag, Factor};
-use element::ElementRest;
+use element::{ElementRest, Evaluated, Lane};
 
 /// Tuning of the solver; the defaults suit interactive editing.
 #[derive(Clone, Debug, PartialEq)]
@@ -2142,31 +2142,95 @@ fn assemble_run(
     grad: &mut [f64],
     gabs: &mut [f64],
 ) -> RunPartial {
-    let mut out = RunPartial { energy: 0.0, energy_floor: 0.0, chain_last: 0.0, grad_last: [0.0; 3], gabs_last: [0.0; 3] };
-    // What the element before left for the next vertex: the rotation entry
-    // of its block, its gradient and magnitudes.
-    let mut carry = 0.0f64;
-    let (mut carry_grad, mut carry_gabs) = ([0.0f64; 3], [0.0f64; 3]);
-    for (la, (e, q0)) in elements.iter().zip(rest_local).enumerate() {
-        let (a, b) = (first + la, first + la + 1);
-        let lq = local_q(q0, ctx.q, a, b);
-        let ev = evaluate_local(ctx.model, e, q0, &lq);
-        out.energy += ev.energy;
-        out.energy_floor += evaluation_floor(&lq, &ev);
+    let mut w = RunWriter {
+        hessian: ctx.hessian,
+        cdiag,
+        link,
+        grad,
+        gabs,
+        carry: 0.0,
+        carry_grad: [0.0; 3],
+        carry_gabs: [0.0; 3],
+        out: RunPartial { energy: 0.0, energy_floor: 0.0, chain_last: 0.0, grad_last: [0.0; 3], gabs_last: [0.0; 3] },
+    };
+    // The co-rotational models' elements four at a time, side by side (the
+    // same bits as one by one, see [`element::Lanes`]), the rest one by one.
+    let lanes = if ctx.model == ModelKind::Linear { 0 } else { elements.len() / 4 * 4 };
+    let nonlinear = ctx.model == ModelKind::Nonlinear;
+    for la in (0..lanes).step_by(4) {
+        // (the five vertices' displacements and four elements' data, as
+        // slices of known lengths: no bounds checks below)
+        let u = &ctx.q[3 * (first + la)..3 * (first + la) + 15];
+        let (es, q0s) = (&elements[la..la + 4], &rest_local[la..la + 4]);
+        let lq = [local_q(&q0s[0], u, 0, 1), local_q(&q0s[1], u, 1, 2), local_q(&q0s[2], u, 2, 3), local_q(&q0s[3], u, 3, 4)];
+        let core = [element::core_of(&lq[0]), element::core_of(&lq[1]), element::core_of(&lq[2]), element::core_of(&lq[3])];
+        let ev = element::evaluate_core4(nonlinear, [&es[0], &es[1], &es[2], &es[3]], &core).arrays();
+        for (k, lq) in lq.iter().enumerate() {
+            w.add(la + k, lq, &Lane(&ev, k));
+        }
+    }
+    for la in lanes..elements.len() {
+        let lq = local_q(&rest_local[la], ctx.q, first + la, first + la + 1);
+        w.add(la, &lq, &evaluate_local(ctx.model, &elements[la], &rest_local[la], &lq));
+    }
+    // A vertex past the run's last element within its slices (the last
+    // vertex of an open curve, or of a closed one before its closing
+    // element) has no element of its own here: only the carried entries.
+    let past = elements.len();
+    if past < w.cdiag.len() {
+        for k in 0..3 {
+            w.grad[3 * past + k] = w.carry_grad[k];
+            w.gabs[3 * past + k] = w.carry_gabs[k];
+        }
+        if ctx.hessian {
+            for b in &mut w.cdiag[past..] {
+                *b = chain::Sym3::zeros();
+            }
+            w.cdiag[past][(0, 0)] = w.carry;
+            let from = past.min(w.link.len());
+            for l in &mut w.link[from..] {
+                *l = nalgebra::Vector3::zeros();
+            }
+        }
+    }
+    w.out
+}
+
+/// What an assembly run writes, and what each element leaves for the next
+/// vertex: the rotation entry of its block, its gradient and magnitudes.
+struct RunWriter<'s> {
+    hessian: bool,
+    cdiag: &'s mut [chain::Sym3],
+    link: &'s mut [nalgebra::Vector3<f64>],
+    grad: &'s mut [f64],
+    gabs: &'s mut [f64],
+    carry: f64,
+    carry_grad: [f64; 3],
+    carry_gabs: [f64; 3],
+    out: RunPartial,
+}
+
+impl RunWriter<'_> {
+    /// Adds the run's element `la`, its unknowns `lq` and evaluation `ev`.
+    #[inline(always)]
+    fn add(&mut self, la: usize, lq: &[f64; 6], ev: &impl Evaluated) {
+        let out = &mut self.out;
+        out.energy += ev.energy();
+        out.energy_floor += evaluation_floor(lq, ev);
         let lb = la + 1;
-        let inside = lb < cdiag.len();
+        let inside = lb < self.cdiag.len();
         let ga: [f64; 3] = std::array::from_fn(|k| ev.grad_at(k));
         let gb: [f64; 3] = std::array::from_fn(|k| ev.grad_at(3 + k));
         // (written as the tangent's blocks are: what the element before
         // left, carried, plus this element's part)
         for k in 0..3 {
-            grad[3 * la + k] = carry_grad[k] + ga[k];
-            gabs[3 * la + k] = carry_gabs[k] + ga[k].abs();
+            self.grad[3 * la + k] = self.carry_grad[k] + ga[k];
+            self.gabs[3 * la + k] = self.carry_gabs[k] + ga[k].abs();
         }
         if inside {
             for k in 0..3 {
-                carry_grad[k] = 0.0 + gb[k];
-                carry_gabs[k] = 0.0 + gb[k].abs();
+                self.carry_grad[k] = 0.0 + gb[k];
+                self.carry_gabs[k] = 0.0 + gb[k].abs();
             }
         } else {
             for k in 0..3 {
@@ -2174,46 +2238,25 @@ fn assemble_run(
                 out.gabs_last[k] += gb[k].abs();
             }
         }
-        if ctx.hessian {
+        if self.hessian {
             // Written, not added: the block of `la` is element la's part
             // plus, in its rotation entry, the part of the element before
             // (carried), each a sum from zero as an accumulation into a
             // cleared tangent makes it.
-            let h = &ev.hess;
-            let mut block = chain::Sym3::upper(&nalgebra::Matrix3::from_fn(|i, j| 0.0 + h[i][j]));
-            block[(0, 0)] = carry + h[0][0];
-            cdiag[la] = block;
-            if la < link.len() {
-                link[la] = nalgebra::Vector3::new(0.0 + h[3][0], 0.0 + h[3][1], 0.0 + h[3][2]);
+            let h = |r: usize, c: usize| ev.hess(r, c);
+            let mut block = chain::Sym3::upper(&nalgebra::Matrix3::from_fn(|i, j| 0.0 + h(i, j)));
+            block[(0, 0)] = self.carry + h(0, 0);
+            self.cdiag[la] = block;
+            if la < self.link.len() {
+                self.link[la] = nalgebra::Vector3::new(0.0 + h(3, 0), 0.0 + h(3, 1), 0.0 + h(3, 2));
             }
             if inside {
-                carry = 0.0 + h[3][3];
+                self.carry = 0.0 + h(3, 3);
             } else {
-                out.chain_last += h[3][3];
+                out.chain_last += h(3, 3);
             }
         }
     }
-    // A vertex past the run's last element within its slices (the last
-    // vertex of an open curve, or of a closed one before its closing
-    // element) has no element of its own here: only the carried entries.
-    let past = elements.len();
-    if past < cdiag.len() {
-        for k in 0..3 {
-            grad[3 * past + k] = carry_grad[k];
-            gabs[3 * past + k] = carry_gabs[k];
-        }
-        if ctx.hessian {
-            for b in &mut cdiag[past..] {
-                *b = chain::Sym3::zeros();
-            }
-            cdiag[past][(0, 0)] = carry;
-            let from = past.min(link.len());
-            for l in &mut link[from..] {
-                *l = nalgebra::Vector3::zeros();
-            }
-        }
-    }
-    out
 }
 
 /// The unknowns of the element joining `a` and `b` at displacements `u`, in
@@ -2245,10 +2288,10 @@ fn local_q(q0: &[f64; 6], u: &[f64], a: usize, b: usize) -> [f64; 6] {
 /// energies by up to 1.3e-18, where a relative slack of 1e-13 allows 1.3e-19;
 /// this floor is 9e-17.)
 #[inline(always)]
-fn evaluation_floor(lq: &[f64; 6], ev: &element::CoreEvaluation) -> f64 {
+fn evaluation_floor(lq: &[f64; 6], ev: &impl Evaluated) -> f64 {
     let turn = std::f64::consts::PI;
-    let g = &ev.grad;
-    g[0].abs() * (lq[2].abs() + turn) + g[1].abs() * lq[3].abs() + g[2].abs() * lq[4].abs() + g[3].abs() * (lq[5].abs() + turn) + ev.energy.abs()
+    let g = |c: usize| ev.grad(c).abs();
+    g(0) * (lq[2].abs() + turn) + g(1) * lq[3].abs() + g(2) * lq[4].abs() + g(3) * (lq[5].abs() + turn) + ev.energy().abs()
 }
 
 /// The element's part of the round-off floors of its vertices' dofs (see
