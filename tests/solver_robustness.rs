@@ -1158,3 +1158,38 @@ fn unresolvable_or_degenerate_states_are_refused_by_name() {
     let remote = Curve::new(vec![Point::new(1e12, 0.0), Point::new(1e12, 1.0)], false);
     assert!(matches!(remote, Err(ModelError::Unresolvable { .. })), "{remote:?}");
 }
+
+/// Past `chain_rows` constraint rows (twelve pins: 26) a solve factors in
+/// absolute coordinates, the plain elimination, which is cheaper there
+/// (see `chain::PLAIN_ROWS`). A rod so pinned and dragged reaches the
+/// equilibria the chain solve reaches (the reference: the same steps with
+/// `chain_rows` at its largest), its pins held exactly.
+#[test]
+fn many_pins_reach_the_equilibria_the_chain_solve_reaches() {
+    let n = 1200;
+    let curve = Curve::new((0..n).map(|i| Point::new(i as f64, 0.0)).collect(), false).unwrap();
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    let pins: Vec<usize> = (1..=12).map(|k| k * (n - 1) / 14).collect();
+    for &v in &pins {
+        cons.set(v, Dof::X, v as f64);
+        cons.set(v, Dof::Y, 0.0);
+    }
+    let mut plain = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let mut chain = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    chain.options.chain_rows = flexcurve::solver::chain::MAX_ROWS;
+    assert!(plain.options.chain_rows < 26 && chain.options.chain_rows >= 26);
+    let (mut a, mut b) = (State::rest(&curve), State::rest(&curve));
+    for s in 1..=6 {
+        cons.set(n - 1, Dof::X, (n - 1) as f64 + 0.5 * s as f64);
+        cons.set(n - 1, Dof::Y, 3.0 * s as f64);
+        a = plain.solve(step(&a, &cons)).expect("the plain elimination converges").state;
+        b = chain.solve(step(&b, &cons)).expect("the chain solve converges").state;
+        let apart = (0..n).map(|v| (a.point(v) - b.point(v)).norm()).fold(0.0, f64::max);
+        assert!(apart <= 1e-9 * n as f64, "step {s}: {apart:e} apart");
+        assert!(max_residual_free(&mut plain, &a, &cons) <= 1e-9, "step {s}");
+        for &v in &pins {
+            assert_eq!((a.point(v).x, a.point(v).y), (v as f64, 0.0));
+        }
+    }
+}

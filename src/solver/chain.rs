@@ -44,6 +44,45 @@ use super::blocks::{BlockTridiag, invert_pivot, put3, v3};
 /// caller falls back to the plain elimination.
 pub const MAX_ROWS: usize = 48;
 
+/// Constraint rows past which the plain elimination is the cheaper solve
+/// where it is accurate (see [`PLAIN_RUN`]), by default: each row costs
+/// the chain solve a column solved with every factorisation, and dot
+/// products with every step. Measured on rods of 10,000 and 100,000
+/// vertices, clamped, with pins spread evenly and the end dragged (ms per
+/// drag step, chain / plain): 6 pins (14 rows) 14-16 / 16-39 and 92-118 /
+/// 117-157; 9 pins (20 rows) 16-20 / 15-22 and 130-190 / 140-166; 12 pins
+/// (26 rows) 24-50 / 14-25 and 237-247 / 131-146; 15 pins (32 rows) 32-50
+/// / 15-30 and 177-298 / 107-112. Every one 2 or 3 Newton iterations.
+pub const PLAIN_ROWS: usize = 20;
+
+/// Vertices without a prescribed position in a row, at most, for the plain
+/// elimination to take over past [`PLAIN_ROWS`]: its factor in absolute
+/// coordinates loses the accuracy Newton needs along long free stretches.
+/// Measured with 12 pins in a rod's first 1,000 vertices and its end
+/// dragged: a free tail of 9,000 vertices took 2 iterations as the chain
+/// solve does, one of 29,000 2 or 3, and one of 99,000 did not converge
+/// in 544 (the chain solve: 2).
+pub const PLAIN_RUN: usize = 10_000;
+
+/// The most vertices in a row without a prescribed position (x or y) in
+/// the mask `fixed`, around the cycle of a closed curve.
+fn longest_free_run(fixed: &[bool], closed: bool) -> usize {
+    let n = fixed.len() / 3;
+    let held = |v: usize| fixed[3 * v] || fixed[3 * v + 1];
+    let Some(first) = (0..n).find(|&v| held(v)) else { return n };
+    let (mut longest, mut run) = (if closed { 0 } else { first }, 0);
+    for v in first + 1..n {
+        if held(v) {
+            longest = longest.max(run);
+            run = 0;
+        } else {
+            run += 1;
+        }
+    }
+    // the stretch after the last held vertex: to the end, or around to the first
+    longest.max(if closed { run + first } else { run })
+}
+
 /// The tangent in chain coordinates. An element joining `a` and `b` reads
 /// only `theta_a`, its chord `d_a` and `theta_b`, so the tangent is, per
 /// vertex, a symmetric 3x3 block over `(theta_v, d_v)`, coupled to the next
@@ -504,8 +543,11 @@ fn column(pool: &mut Vec<Vec<f64>>, n3: usize) -> Vec<f64> {
 /// Working storage of the chain solve: the factor, what was prepared with
 /// it for further right-hand sides, and vectors reused from call to call
 /// (each overwritten whole, so never cleared).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct ChainSolve {
+    /// Constraint rows past which masks without long free stretches are
+    /// left to the plain elimination ([`PLAIN_ROWS`] by default).
+    pub plain_rows: usize,
     factor: ChainFactor,
     /// What the latest mask asks of the solve, kept while the mask stays.
     layout: Option<Layout>,
@@ -533,12 +575,16 @@ struct Layout {
     /// The prescribed dofs (of `fixed`), in order.
     held: Vec<usize>,
     released: Option<usize>,
+    /// The [`ChainSolve::plain_rows`] it was made with.
+    plain_rows: usize,
 }
 
 impl Layout {
     /// The layout of `fixed` on a curve of `n = fixed.len() / 3` vertices;
-    /// `None` past [`MAX_ROWS`] constraint rows.
-    fn new(fixed: &[bool], closed: bool) -> Option<Layout> {
+    /// `None` past [`MAX_ROWS`] constraint rows, or past `plain_rows` where
+    /// no free stretch is longer than [`PLAIN_RUN`] (the plain elimination
+    /// is cheaper there).
+    fn new(fixed: &[bool], closed: bool, plain_rows: usize) -> Option<Layout> {
         let n = fixed.len() / 3;
         // Constraint rows: prescribed positions, and closure.
         let mut rows: Vec<Row> = Vec::new();
@@ -552,7 +598,7 @@ impl Layout {
         if closed {
             rows.extend((0..2).map(|comp| Row { comp, upto: n, base: false }));
         }
-        if rows.len() > MAX_ROWS {
+        if rows.len() > MAX_ROWS || (rows.len() > plain_rows && longest_free_run(fixed, closed) <= PLAIN_RUN) {
             return None;
         }
         let (zfixed, released) = chain_mask(fixed, closed);
@@ -565,6 +611,7 @@ impl Layout {
             turned: (0..n).filter(|&v| fixed[3 * v + 2]).collect(),
             held: (0..fixed.len()).filter(|&i| fixed[i]).collect(),
             released,
+            plain_rows,
         })
     }
 }
@@ -600,6 +647,12 @@ struct Prepared {
     /// Diagonal scaling of `T`.
     d: Vec<f64>,
     eig: nalgebra::SymmetricEigen<f64, nalgebra::Dyn>,
+}
+
+impl Default for ChainSolve {
+    fn default() -> Self {
+        ChainSolve { plain_rows: PLAIN_ROWS, factor: ChainFactor::default(), layout: None, prepared: None, b0: Vec::new(), pool: Vec::new() }
+    }
 }
 
 impl ChainSolve {
@@ -753,11 +806,12 @@ impl ChainSolve {
     }
 
     /// Makes the layout that of the mask `fixed` (kept while the mask
-    /// stays); `None` past [`MAX_ROWS`] rows.
+    /// stays); `None` where [`Layout::new`] leaves the mask to the plain
+    /// elimination.
     fn set_layout(&mut self, fixed: &[bool], closed: bool) -> Option<()> {
-        if !self.layout.as_ref().is_some_and(|l| l.closed == closed && l.fixed == fixed) {
+        if !self.layout.as_ref().is_some_and(|l| l.closed == closed && l.fixed == fixed && l.plain_rows == self.plain_rows) {
             self.layout = None;
-            self.layout = Some(Layout::new(fixed, closed)?);
+            self.layout = Some(Layout::new(fixed, closed, self.plain_rows)?);
         }
         Some(())
     }
@@ -1112,7 +1166,54 @@ impl ChainSolve {
 
 #[cfg(test)]
 mod tests {
-    use super::{ChainSolve, ChainTangent, Row, Sym3, row_dots};
+    use super::{ChainSolve, ChainTangent, Layout, MAX_ROWS, PLAIN_ROWS, PLAIN_RUN, Row, Sym3, longest_free_run, row_dots};
+
+    /// A mask holding `x` (and `y` if `both`) of the vertices `held`.
+    fn mask(n: usize, held: &[usize], both: bool) -> Vec<bool> {
+        let mut fixed = vec![false; 3 * n];
+        for &v in held {
+            fixed[3 * v] = true;
+            fixed[3 * v + 1] = both;
+        }
+        fixed
+    }
+
+    /// Free stretches, counted by hand: a held x or y holds its vertex.
+    #[test]
+    fn the_longest_free_run_counts_the_vertices_between_held_ones() {
+        assert_eq!(longest_free_run(&mask(10, &[], true), false), 10);
+        assert_eq!(longest_free_run(&mask(10, &[0], true), false), 9);
+        assert_eq!(longest_free_run(&mask(10, &[3, 5], false), false), 4);
+        assert_eq!(longest_free_run(&mask(10, &[3, 5], true), true), 7);
+        assert_eq!(longest_free_run(&mask(10, &[4, 9], true), false), 4);
+        assert_eq!(longest_free_run(&mask(10, &[4, 9], true), true), 4);
+        let mut only_y = mask(10, &[], false);
+        only_y[3 * 6 + 1] = true;
+        assert_eq!(longest_free_run(&only_y, false), 6);
+        assert_eq!(longest_free_run(&only_y, true), 9);
+    }
+
+    /// Past `plain_rows` constraint rows a mask goes to the plain
+    /// elimination, unless some free stretch is longer than [`PLAIN_RUN`];
+    /// past [`MAX_ROWS`] always.
+    #[test]
+    fn many_rows_go_to_the_plain_elimination_unless_a_long_stretch_is_free() {
+        // a clamp at 0 and `k` pins (x and y) spread over the first `span` vertices
+        let pinned = |n: usize, k: usize, span: usize| mask(n, &(0..=k).map(|j| j * span / (k + 1)).collect::<Vec<_>>(), true);
+        let rows = |k: usize| 2 * (k + 1);
+        let few = (PLAIN_ROWS / 2) - 1;
+        assert!(rows(few) <= PLAIN_ROWS);
+        assert!(Layout::new(&pinned(1000, few, 999), false, PLAIN_ROWS).is_some());
+        assert!(Layout::new(&pinned(1000, 12, 999), false, PLAIN_ROWS).is_none());
+        assert!(Layout::new(&pinned(1000, 12, 999), true, PLAIN_ROWS).is_none());
+        assert!(Layout::new(&pinned(1000, 12, 999), false, MAX_ROWS).is_some());
+        let long = PLAIN_RUN + 1100;
+        assert!(Layout::new(&pinned(long, 12, 1000), false, PLAIN_ROWS).is_some());
+        assert!(Layout::new(&pinned(long, 12, long - 1), false, PLAIN_ROWS).is_none());
+        let too_many = MAX_ROWS / 2;
+        assert!(rows(too_many) > MAX_ROWS);
+        assert!(Layout::new(&pinned(long, too_many, 1000), false, MAX_ROWS).is_none());
+    }
 
     /// A step solves its right-hand side in the pass that solves the
     /// factor's columns; the same right-hand side solved alone from the

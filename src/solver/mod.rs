@@ -82,6 +82,14 @@ pub struct SolverOptions {
     /// scaled to this increment, when it continues the same prescribed
     /// motion from where that one ended (see [`Solver::substep`]).
     pub second_order_predictor: bool,
+    /// Constraint rows (two per prescribed position, two for a closed
+    /// curve's closure) past which a solve factors in absolute coordinates
+    /// (the plain elimination) rather than along the chain, unless some
+    /// stretch of more than [`chain::PLAIN_RUN`] vertices has no prescribed
+    /// position (see [`chain::PLAIN_ROWS`], the default, and its
+    /// measurements). At most [`chain::MAX_ROWS`] rows take the chain solve
+    /// in any case.
+    pub chain_rows: usize,
 }
 
 impl Default for SolverOptions {
@@ -96,6 +104,7 @@ impl Default for SolverOptions {
             split_saddles_from: SPLIT_SADDLES_FROM,
             reuse_factor: true,
             second_order_predictor: true,
+            chain_rows: chain::PLAIN_ROWS,
         }
     }
 }
@@ -500,8 +509,12 @@ impl Solver {
     ///
     /// The count comes from the chain solve's inertia (accurate on long
     /// curves, see [`chain`]), or from the plain factorisation where that
-    /// does not apply (too many constraint rows, a singular border).
+    /// does not apply (too many constraint rows, a singular border). (It
+    /// takes the chain solve up to [`chain::MAX_ROWS`] rows, however many
+    /// [`SolverOptions::chain_rows`] leaves to it in a solve: a count is for
+    /// accuracy, not speed.)
     pub fn negative_eigenvalues(&mut self, state: &State, constraints: &Constraints) -> Result<usize, blocks::SingularBlock> {
+        self.chain.plain_rows = chain::MAX_ROWS;
         let fixed = constraints.fixed_mask(self.n);
         // A rigid motion left free makes the restricted tangent singular:
         // say so (naming the vertex a solve would hold it at) rather than
@@ -837,6 +850,7 @@ impl Solver {
     /// sub-steps, then loads, with arc-length continuation past limit points.
     /// On failure nothing is changed and the error says why.
     pub fn solve(&mut self, step: Step<'_>) -> Result<Equilibrium, SolveError> {
+        self.chain.plain_rows = self.options.chain_rows;
         let mut work = [self.pooled(), self.pooled(), self.pooled()];
         let [f0, f1, q] = &mut work;
         let result = self.solve_from(step, f0, f1, q);
