@@ -111,6 +111,35 @@ fn a_failed_play_writes_nothing() {
     assert!(!out_path.exists());
 }
 
+/// `--svg -` writes the SVG to standard output (as `-` means everywhere
+/// else), which the final scene then leaves to `--out`; two outputs on
+/// standard output are refused before any work, by name.
+#[test]
+fn svg_dash_goes_to_standard_output_and_two_outputs_there_are_refused() {
+    let (file, result) = (tmp("dash.svg"), tmp("dash.json"));
+    ok(bin().args(["play", SCENE, KEYS, "--svg"]).arg(&file).arg("--out").arg(&result).output().unwrap());
+    let dir = tmp("dash-dir");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join(SCENE);
+    let keys = Path::new(env!("CARGO_MANIFEST_DIR")).join(KEYS);
+    let run = |extra: &[&str]| bin().current_dir(&dir).arg("play").arg(&scene).arg(&keys).args(["--svg", "-"]).args(extra).output().unwrap();
+    let alone = ok(run(&[]));
+    assert_eq!(alone.stdout, std::fs::read(&file).unwrap(), "standard output holds the SVG, and only it");
+    let with_out = ok(run(&["--out", "r.json"]));
+    assert_eq!(with_out.stdout, std::fs::read(&file).unwrap());
+    assert_eq!(std::fs::read(dir.join("r.json")).unwrap(), std::fs::read(&result).unwrap());
+    for (extra, says) in [
+        (&["--out", "-"][..], "--out - and --svg - both write to standard output"),
+        (&["--screen"][..], "--svg - and --screen both write to standard output"),
+        (&["--out", "-", "--screen"][..], "--out -, --svg - and --screen all write to standard output"),
+    ] {
+        let out = run(extra);
+        assert!(!out.status.success() && out.stdout.is_empty(), "{extra:?}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains(says), "{extra:?}: {}", String::from_utf8_lossy(&out.stderr));
+    }
+    assert!(!dir.join("-").exists(), "no file named -");
+}
+
 #[test]
 fn svg_is_the_final_curve_as_export_draws_it_and_deterministic() {
     let (a, b, result, exported) = (tmp("a.svg"), tmp("b.svg"), tmp("r.json"), tmp("e.svg"));

@@ -4,9 +4,11 @@
 //!
 //! Outputs: the final scene (the core's result format, with `state` and
 //! `report`) is written atomically to `--out`; without `--out` it goes to
-//! standard output, unless `--screen` is given, in which case standard
-//! output gets the final screen as text instead. `--svg` also writes the
-//! final curve as SVG. The same inputs give byte-identical outputs.
+//! standard output, unless `--screen` or `--svg -` is given, in which case
+//! standard output gets the final screen as text, or the SVG, instead.
+//! `--svg` also writes the final curve as SVG (`-`: standard output). At
+//! most one output goes to standard output. The same inputs give
+//! byte-identical outputs.
 
 use std::io::Read;
 use std::path::{Path, PathBuf};
@@ -15,7 +17,6 @@ use super::{CliResult, fail, stdout};
 use crate::app;
 use crate::playback::record::BUILTIN;
 use crate::playback::{self, MAX_SIZE, PlaybackError};
-use crate::scene::write_atomic;
 use crate::svg;
 
 /// The largest key-script file read (a script holds at most
@@ -32,11 +33,11 @@ pub struct Args {
     #[arg(long, default_value = "80x24", value_parser = parse_size)]
     pub size: (u16, u16),
     /// Where to write the final scene (standard output when omitted and
-    /// --screen is not given, or when `-`).
+    /// neither --screen nor `--svg -` is given, or when `-`).
     #[arg(long, short)]
     pub out: Option<PathBuf>,
     /// Also write the final curve as SVG (as `flexcurve export` draws it
-    /// with its default options).
+    /// with its default options; `-`: standard output).
     #[arg(long)]
     pub svg: Option<PathBuf>,
     /// Print the final screen as text on standard output.
@@ -76,7 +77,23 @@ fn read_script(path: &Path) -> Result<String, Box<dyn std::error::Error>> {
     String::from_utf8(bytes).map_err(|e| fail(format!("{name}: not UTF-8 text: {e}")))
 }
 
+/// Refuses two outputs on standard output (they would interleave), before
+/// any work.
+fn one_standard_output(args: &Args) -> CliResult {
+    let dash = |p: &Option<PathBuf>| p.as_deref() == Some(Path::new("-"));
+    let takers: Vec<&str> = [(dash(&args.out), "--out -"), (dash(&args.svg), "--svg -"), (args.screen, "--screen")]
+        .into_iter()
+        .filter_map(|(on, name)| on.then_some(name))
+        .collect();
+    match takers[..] {
+        [a, b] => Err(fail(format!("{a} and {b} both write to standard output: give one of them a file"))),
+        [a, b, c] => Err(fail(format!("{a}, {b} and {c} all write to standard output: give all but one of them a file"))),
+        _ => Ok(()),
+    }
+}
+
 pub fn run(args: &Args) -> CliResult {
+    one_standard_output(args)?;
     let scene = if args.scene == Path::new(BUILTIN) {
         app::default_scene()
     } else {
@@ -98,9 +115,10 @@ pub fn run(args: &Args) -> CliResult {
         None => None,
     };
     if let (Some(path), Some(svg)) = (&args.svg, &svg) {
-        write_atomic(path, svg.as_bytes())?;
+        super::output(Some(path), svg)?;
     }
-    if args.out.is_some() || !args.screen {
+    let svg_on_stdout = args.svg.as_deref() == Some(Path::new("-"));
+    if args.out.is_some() || !(args.screen || svg_on_stdout) {
         super::output(args.out.as_deref(), &json)?;
     }
     if args.screen {
