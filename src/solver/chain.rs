@@ -40,9 +40,20 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 
 use super::blocks::{BlockTridiag, invert_pivot, put3, v3};
 
-/// Constraint rows joined through the dense system at most; past this the
-/// caller falls back to the plain elimination.
+/// Constraint rows joined through the dense system at most where no stretch
+/// of more than [`PLAIN_RUN`] vertices is free; past this the caller falls
+/// back to the plain elimination.
 pub const MAX_ROWS: usize = 48;
+
+/// Constraint rows joined through the dense system at most where some
+/// stretch of more than [`PLAIN_RUN`] vertices is free, and the plain
+/// elimination would not converge: each row costs a column solve per
+/// factorisation, slow but sure. Measured: 30 pins in a 100,000-vertex
+/// rod's first 1,000 vertices (62 rows), its end dragged: the plain
+/// elimination did not converge in 585 iterations (4 minutes 48); the
+/// chain solve took 2 iterations a step, 270-540 ms. 100 pins in the first
+/// 2,000 (202 rows): 2 iterations, 0.7-0.9 s a step.
+pub const MAX_LONG_ROWS: usize = 256;
 
 /// Constraint rows past which the plain elimination is the cheaper solve
 /// where it is accurate (see [`PLAIN_RUN`]), by default: each row costs
@@ -63,6 +74,22 @@ pub const PLAIN_ROWS: usize = 20;
 /// solve does, one of 29,000 2 or 3, and one of 99,000 did not converge
 /// in 544 (the chain solve: 2).
 pub const PLAIN_RUN: usize = 10_000;
+
+/// When the plain elimination takes a mask from the chain solve: past
+/// `rows` constraint rows (and [`MAX_ROWS`]) where no stretch of more than
+/// `run` vertices is free (defaults [`PLAIN_ROWS`] and [`PLAIN_RUN`]), and
+/// past [`MAX_LONG_ROWS`] where one is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlainLimits {
+    pub rows: usize,
+    pub run: usize,
+}
+
+impl Default for PlainLimits {
+    fn default() -> Self {
+        PlainLimits { rows: PLAIN_ROWS, run: PLAIN_RUN }
+    }
+}
 
 /// The most vertices in a row without a prescribed position (x or y) in
 /// the mask `fixed`, around the cycle of a closed curve.
@@ -545,9 +572,8 @@ fn column(pool: &mut Vec<Vec<f64>>, n3: usize) -> Vec<f64> {
 /// (each overwritten whole, so never cleared).
 #[derive(Clone, Debug)]
 pub struct ChainSolve {
-    /// Constraint rows past which masks without long free stretches are
-    /// left to the plain elimination ([`PLAIN_ROWS`] by default).
-    pub plain_rows: usize,
+    /// The masks left to the plain elimination.
+    pub plain: PlainLimits,
     factor: ChainFactor,
     /// What the latest mask asks of the solve, kept while the mask stays.
     layout: Option<Layout>,
@@ -575,16 +601,15 @@ struct Layout {
     /// The prescribed dofs (of `fixed`), in order.
     held: Vec<usize>,
     released: Option<usize>,
-    /// The [`ChainSolve::plain_rows`] it was made with.
-    plain_rows: usize,
+    /// The [`ChainSolve::plain`] it was made with.
+    plain: PlainLimits,
 }
 
 impl Layout {
     /// The layout of `fixed` on a curve of `n = fixed.len() / 3` vertices;
-    /// `None` past [`MAX_ROWS`] constraint rows, or past `plain_rows` where
-    /// no free stretch is longer than [`PLAIN_RUN`] (the plain elimination
-    /// is cheaper there).
-    fn new(fixed: &[bool], closed: bool, plain_rows: usize) -> Option<Layout> {
+    /// `None` where `plain` leaves it to the plain elimination (see
+    /// [`PlainLimits`]).
+    fn new(fixed: &[bool], closed: bool, plain: PlainLimits) -> Option<Layout> {
         let n = fixed.len() / 3;
         // Constraint rows: prescribed positions, and closure.
         let mut rows: Vec<Row> = Vec::new();
@@ -598,7 +623,8 @@ impl Layout {
         if closed {
             rows.extend((0..2).map(|comp| Row { comp, upto: n, base: false }));
         }
-        if rows.len() > MAX_ROWS || (rows.len() > plain_rows && longest_free_run(fixed, closed) <= PLAIN_RUN) {
+        let short = longest_free_run(fixed, closed) <= plain.run;
+        if rows.len() > if short { plain.rows.min(MAX_ROWS) } else { MAX_LONG_ROWS } {
             return None;
         }
         let (zfixed, released) = chain_mask(fixed, closed);
@@ -611,7 +637,7 @@ impl Layout {
             turned: (0..n).filter(|&v| fixed[3 * v + 2]).collect(),
             held: (0..fixed.len()).filter(|&i| fixed[i]).collect(),
             released,
-            plain_rows,
+            plain,
         })
     }
 }
@@ -651,7 +677,7 @@ struct Prepared {
 
 impl Default for ChainSolve {
     fn default() -> Self {
-        ChainSolve { plain_rows: PLAIN_ROWS, factor: ChainFactor::default(), layout: None, prepared: None, b0: Vec::new(), pool: Vec::new() }
+        ChainSolve { plain: PlainLimits::default(), factor: ChainFactor::default(), layout: None, prepared: None, b0: Vec::new(), pool: Vec::new() }
     }
 }
 
@@ -809,9 +835,9 @@ impl ChainSolve {
     /// stays); `None` where [`Layout::new`] leaves the mask to the plain
     /// elimination.
     fn set_layout(&mut self, fixed: &[bool], closed: bool) -> Option<()> {
-        if !self.layout.as_ref().is_some_and(|l| l.closed == closed && l.fixed == fixed && l.plain_rows == self.plain_rows) {
+        if !self.layout.as_ref().is_some_and(|l| l.closed == closed && l.fixed == fixed && l.plain == self.plain) {
             self.layout = None;
-            self.layout = Some(Layout::new(fixed, closed, self.plain_rows)?);
+            self.layout = Some(Layout::new(fixed, closed, self.plain)?);
         }
         Some(())
     }
@@ -1166,7 +1192,7 @@ impl ChainSolve {
 
 #[cfg(test)]
 mod tests {
-    use super::{ChainSolve, ChainTangent, Layout, MAX_ROWS, PLAIN_ROWS, PLAIN_RUN, Row, Sym3, longest_free_run, row_dots};
+    use super::{ChainSolve, ChainTangent, Layout, MAX_LONG_ROWS, MAX_ROWS, PLAIN_ROWS, PLAIN_RUN, PlainLimits, Row, Sym3, longest_free_run, row_dots};
 
     /// A mask holding `x` (and `y` if `both`) of the vertices `held`.
     fn mask(n: usize, held: &[usize], both: bool) -> Vec<bool> {
@@ -1193,26 +1219,34 @@ mod tests {
         assert_eq!(longest_free_run(&only_y, true), 9);
     }
 
-    /// Past `plain_rows` constraint rows a mask goes to the plain
-    /// elimination, unless some free stretch is longer than [`PLAIN_RUN`];
-    /// past [`MAX_ROWS`] always.
+    /// Past `plain.rows` (and [`MAX_ROWS`]) constraint rows a mask goes to
+    /// the plain elimination, unless some free stretch is longer than
+    /// [`PLAIN_RUN`]; then past [`MAX_LONG_ROWS`] only.
     #[test]
     fn many_rows_go_to_the_plain_elimination_unless_a_long_stretch_is_free() {
         // a clamp at 0 and `k` pins (x and y) spread over the first `span` vertices
         let pinned = |n: usize, k: usize, span: usize| mask(n, &(0..=k).map(|j| j * span / (k + 1)).collect::<Vec<_>>(), true);
         let rows = |k: usize| 2 * (k + 1);
+        let def = PlainLimits::default();
+        let rows_up_to = |rows: usize| PlainLimits { rows, ..def };
         let few = (PLAIN_ROWS / 2) - 1;
         assert!(rows(few) <= PLAIN_ROWS);
-        assert!(Layout::new(&pinned(1000, few, 999), false, PLAIN_ROWS).is_some());
-        assert!(Layout::new(&pinned(1000, 12, 999), false, PLAIN_ROWS).is_none());
-        assert!(Layout::new(&pinned(1000, 12, 999), true, PLAIN_ROWS).is_none());
-        assert!(Layout::new(&pinned(1000, 12, 999), false, MAX_ROWS).is_some());
+        assert!(Layout::new(&pinned(1000, few, 999), false, def).is_some());
+        assert!(Layout::new(&pinned(1000, 12, 999), false, def).is_none());
+        assert!(Layout::new(&pinned(1000, 12, 999), true, def).is_none());
+        assert!(Layout::new(&pinned(1000, 12, 999), false, rows_up_to(MAX_ROWS)).is_some());
         let long = PLAIN_RUN + 1100;
-        assert!(Layout::new(&pinned(long, 12, 1000), false, PLAIN_ROWS).is_some());
-        assert!(Layout::new(&pinned(long, 12, long - 1), false, PLAIN_ROWS).is_none());
-        let too_many = MAX_ROWS / 2;
-        assert!(rows(too_many) > MAX_ROWS);
-        assert!(Layout::new(&pinned(long, too_many, 1000), false, MAX_ROWS).is_none());
+        assert!(Layout::new(&pinned(long, 12, 1000), false, def).is_some());
+        assert!(Layout::new(&pinned(long, 12, long - 1), false, def).is_none());
+        // past MAX_ROWS: the plain elimination where every stretch is short,
+        // the chain solve up to MAX_LONG_ROWS where one is long
+        let past = MAX_ROWS / 2;
+        assert!(rows(past) > MAX_ROWS);
+        assert!(Layout::new(&pinned(long, past, long - 1), false, rows_up_to(usize::MAX)).is_none());
+        assert!(Layout::new(&pinned(long, past, 1000), false, rows_up_to(MAX_ROWS)).is_some());
+        let too_many = MAX_LONG_ROWS / 2;
+        assert!(rows(too_many) > MAX_LONG_ROWS);
+        assert!(Layout::new(&pinned(long, too_many, 1000), false, rows_up_to(MAX_ROWS)).is_none());
     }
 
     /// A step solves its right-hand side in the pass that solves the

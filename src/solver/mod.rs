@@ -82,14 +82,13 @@ pub struct SolverOptions {
     /// scaled to this increment, when it continues the same prescribed
     /// motion from where that one ended (see [`Solver::substep`]).
     pub second_order_predictor: bool,
-    /// Constraint rows (two per prescribed position, two for a closed
-    /// curve's closure) past which a solve factors in absolute coordinates
-    /// (the plain elimination) rather than along the chain, unless some
-    /// stretch of more than [`chain::PLAIN_RUN`] vertices has no prescribed
-    /// position (see [`chain::PLAIN_ROWS`], the default, and its
-    /// measurements). At most [`chain::MAX_ROWS`] rows take the chain solve
-    /// in any case.
-    pub chain_rows: usize,
+    /// Which masks a solve factors in absolute coordinates (the plain
+    /// elimination) rather than along the chain: past `rows` constraint
+    /// rows (two per prescribed position, two for a closed curve's closure)
+    /// where no stretch of more than `run` vertices has no prescribed
+    /// position. See [`chain::PLAIN_ROWS`] and [`chain::PLAIN_RUN`], the
+    /// defaults, and their measurements.
+    pub plain_elimination: chain::PlainLimits,
 }
 
 impl Default for SolverOptions {
@@ -104,7 +103,7 @@ impl Default for SolverOptions {
             split_saddles_from: SPLIT_SADDLES_FROM,
             reuse_factor: true,
             second_order_predictor: true,
-            chain_rows: chain::PLAIN_ROWS,
+            plain_elimination: chain::PlainLimits::default(),
         }
     }
 }
@@ -511,10 +510,10 @@ impl Solver {
     /// curves, see [`chain`]), or from the plain factorisation where that
     /// does not apply (too many constraint rows, a singular border). (It
     /// takes the chain solve up to [`chain::MAX_ROWS`] rows, however many
-    /// [`SolverOptions::chain_rows`] leaves to it in a solve: a count is for
-    /// accuracy, not speed.)
+    /// [`SolverOptions::plain_elimination`] leaves to it in a solve: a count
+    /// is for accuracy, not speed.)
     pub fn negative_eigenvalues(&mut self, state: &State, constraints: &Constraints) -> Result<usize, blocks::SingularBlock> {
-        self.chain.plain_rows = chain::MAX_ROWS;
+        self.chain.plain = chain::PlainLimits { rows: chain::MAX_ROWS, run: chain::PLAIN_RUN };
         let fixed = constraints.fixed_mask(self.n);
         // A rigid motion left free makes the restricted tangent singular:
         // say so (naming the vertex a solve would hold it at) rather than
@@ -850,7 +849,7 @@ impl Solver {
     /// sub-steps, then loads, with arc-length continuation past limit points.
     /// On failure nothing is changed and the error says why.
     pub fn solve(&mut self, step: Step<'_>) -> Result<Equilibrium, SolveError> {
-        self.chain.plain_rows = self.options.chain_rows;
+        self.chain.plain = self.options.plain_elimination;
         let mut work = [self.pooled(), self.pooled(), self.pooled()];
         let [f0, f1, q] = &mut work;
         let result = self.solve_from(step, f0, f1, q);
