@@ -113,7 +113,8 @@ fn a_failed_play_writes_nothing() {
 
 /// `--svg -` writes the SVG to standard output (as `-` means everywhere
 /// else), which the final scene then leaves to `--out`; two outputs on
-/// standard output are refused before any work, by name.
+/// standard output (any two of `--out -`, `--svg -`, `--screen`) are
+/// refused before any work, by name.
 #[test]
 fn svg_dash_goes_to_standard_output_and_two_outputs_there_are_refused() {
     let (file, result) = (tmp("dash.svg"), tmp("dash.json"));
@@ -137,6 +138,9 @@ fn svg_dash_goes_to_standard_output_and_two_outputs_there_are_refused() {
         assert!(!out.status.success() && out.stdout.is_empty(), "{extra:?}");
         assert!(String::from_utf8_lossy(&out.stderr).contains(says), "{extra:?}: {}", String::from_utf8_lossy(&out.stderr));
     }
+    let both = bin().current_dir(&dir).arg("play").arg(&scene).arg(&keys).args(["--out", "-", "--screen"]).output().unwrap();
+    assert!(!both.status.success() && both.stdout.is_empty(), "--out - --screen used to interleave both");
+    assert!(String::from_utf8_lossy(&both.stderr).contains("--out - and --screen both write to standard output"));
     assert!(!dir.join("-").exists(), "no file named -");
 }
 

@@ -80,9 +80,6 @@ fn element_gradient_and_hessian_match_central_differences() {
     }
 }
 
-/// The paper's eq. (5) for Psi = 0: end moments EI/l0 (4 tb1 + 2 tb2) and
-/// EI/l0 (2 tb1 + 4 tb2) for a straight element whose ends rotate, and
-/// N = EA/l0 (l - l0) for a stretch (no bending).
 /// The assembly evaluates the co-rotational models' elements four at a
 /// time, side by side: each gets the bits it gets alone (rotations past
 /// 2 pi included, where some lanes need wrapping and some not).
@@ -111,6 +108,9 @@ fn four_elements_side_by_side_give_the_bits_of_each_alone() {
     }
 }
 
+/// The paper's eq. (5) for Psi = 0: end moments EI/l0 (4 tb1 + 2 tb2) and
+/// EI/l0 (2 tb1 + 4 tb2) for a straight element whose ends rotate, and
+/// N = EA/l0 (l - l0) for a stretch (no bending).
 #[test]
 fn element_forces_are_the_textbook_beam_end_forces() {
     let mat = Material { e: 2.0, g: 1.0, a: 3.0, i: 0.5, theory: Theory::EulerBernoulli };

@@ -1159,78 +1159,86 @@ fn unresolvable_or_degenerate_states_are_refused_by_name() {
     assert!(matches!(remote, Err(ModelError::Unresolvable { .. })), "{remote:?}");
 }
 
-/// Past `plain_elimination.rows` constraint rows (twelve pins: 26) a solve factors in
-/// absolute coordinates, the plain elimination, which is cheaper there
-/// (see `chain::PLAIN_ROWS`). A rod so pinned and dragged reaches the
-/// equilibria the chain solve reaches (the reference: the same steps with
-/// the chain solve up to `chain::MAX_ROWS`), its pins held exactly.
-#[test]
-fn many_pins_reach_the_equilibria_the_chain_solve_reaches() {
-    let n = 1200;
+/// A straight rod of `n` unit segments, clamped at 0, its vertices `pins`
+/// held where they are.
+fn pinned_rod(n: usize, pins: &[usize]) -> (Curve, Constraints) {
     let curve = Curve::new((0..n).map(|i| Point::new(i as f64, 0.0)).collect(), false).unwrap();
     let mut cons = Constraints::new();
     clamp(&mut cons, &curve, 0);
-    let pins: Vec<usize> = (1..=12).map(|k| k * (n - 1) / 14).collect();
-    for &v in &pins {
+    for &v in pins {
         cons.set(v, Dof::X, v as f64);
         cons.set(v, Dof::Y, 0.0);
     }
-    let mut plain = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
-    let mut chain = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
-    chain.options.plain_elimination.rows = flexcurve::solver::chain::MAX_ROWS;
-    assert!(plain.options.plain_elimination.rows < 26 && chain.options.plain_elimination.rows >= 26);
+    (curve, cons)
+}
+
+/// Drags the end of a [`pinned_rod`] through `targets` (offsets from where
+/// it is) with two solvers, each from its own equilibria: after each step
+/// both reach the same equilibrium (to 1e-9 of the rod's length), `tested`
+/// with a free residual below 1e-9 and the pins held exactly. Returns each
+/// step's Newton iterations, `(tested, reference)`.
+fn drag_alike(n: usize, pins: &[usize], tested: &mut Solver, reference: &mut Solver, targets: &[(f64, f64)]) -> Vec<(usize, usize)> {
+    let (curve, mut cons) = pinned_rod(n, pins);
     let (mut a, mut b) = (State::rest(&curve), State::rest(&curve));
-    for s in 1..=6 {
-        cons.set(n - 1, Dof::X, (n - 1) as f64 + 0.5 * s as f64);
-        cons.set(n - 1, Dof::Y, 3.0 * s as f64);
-        a = plain.solve(step(&a, &cons)).expect("the plain elimination converges").state;
-        b = chain.solve(step(&b, &cons)).expect("the chain solve converges").state;
+    let mut iterations = Vec::new();
+    for (s, &(dx, dy)) in targets.iter().enumerate() {
+        cons.set(n - 1, Dof::X, (n - 1) as f64 + dx);
+        cons.set(n - 1, Dof::Y, dy);
+        let ea = tested.solve(step(&a, &cons)).expect("the tested solve converges");
+        let eb = reference.solve(step(&b, &cons)).expect("the reference solve converges");
+        iterations.push((ea.report.iterations, eb.report.iterations));
+        (a, b) = (ea.state, eb.state);
         let apart = (0..n).map(|v| (a.point(v) - b.point(v)).norm()).fold(0.0, f64::max);
         assert!(apart <= 1e-9 * n as f64, "step {s}: {apart:e} apart");
-        assert!(max_residual_free(&mut plain, &a, &cons) <= 1e-9, "step {s}");
-        for &v in &pins {
+        assert!(max_residual_free(tested, &a, &cons) <= 1e-9, "step {s}");
+        for &v in pins {
             assert_eq!((a.point(v).x, a.point(v).y), (v as f64, 0.0));
         }
     }
+    iterations
+}
+
+/// With `plain_elimination.rows` at `chain::PLAIN_ROWS` (faster on long
+/// curves with many pins, not the default) a solve past it (a clamp,
+/// twelve pins and the dragged end: 28 rows) factors in absolute
+/// coordinates, the plain elimination. A rod so pinned and dragged reaches
+/// the equilibria the chain solve reaches (the reference: the default, the
+/// chain solve up to `chain::MAX_ROWS`), its pins held exactly. (Which
+/// solve each takes is the layout's unit test's.)
+#[test]
+fn many_pins_reach_the_equilibria_the_chain_solve_reaches() {
+    let n = 1200;
+    let pins: Vec<usize> = (1..=12).map(|k| k * (n - 1) / 14).collect();
+    let (curve, _) = pinned_rod(n, &pins);
+    let mut plain = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let chain = &mut Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    plain.options.plain_elimination.rows = flexcurve::solver::chain::PLAIN_ROWS;
+    assert!(plain.options.plain_elimination.rows < 28 && chain.options.plain_elimination.rows >= 28);
+    let targets: Vec<(f64, f64)> = (1..=6).map(|s| (0.5 * s as f64, 3.0 * s as f64)).collect();
+    drag_alike(n, &pins, &mut plain, chain, &targets);
 }
 
 /// Where a stretch of more than `chain::PLAIN_RUN` vertices is free the
 /// chain solve takes up to `chain::MAX_LONG_ROWS` constraint rows: the
 /// plain elimination loses the accuracy Newton needs along such stretches
-/// (on 100,000 vertices it did not converge in 585 iterations). Here 25
-/// pins in the first 500 of 10,600 vertices (52 rows, past `MAX_ROWS`)
-/// and the end dragged: the chain solve reaches the equilibria the plain
-/// elimination reaches at this length (the reference), in as few
-/// iterations.
+/// (on 100,000 vertices it did not converge in 585 iterations). Here a
+/// clamp, 25 pins in the first 500 of 10,600 vertices and the dragged end
+/// (54 rows, past `MAX_ROWS`): the chain solve reaches the equilibria the
+/// plain elimination reaches at this length (the reference, forced), in
+/// as few iterations. (Which solve each takes is the layout's unit
+/// test's.)
 #[test]
 fn many_pins_before_a_long_free_stretch_take_the_chain_solve() {
     use flexcurve::solver::chain::{MAX_ROWS, PLAIN_RUN, PlainLimits};
     let n = 10_600;
-    let curve = Curve::new((0..n).map(|i| Point::new(i as f64, 0.0)).collect(), false).unwrap();
-    let mut cons = Constraints::new();
-    clamp(&mut cons, &curve, 0);
     let pins: Vec<usize> = (1..=25).map(|k| k * 20).collect();
-    for &v in &pins {
-        cons.set(v, Dof::X, v as f64);
-        cons.set(v, Dof::Y, 0.0);
-    }
-    assert!(2 * (pins.len() + 1) > MAX_ROWS && n - 1 - pins[24] > PLAIN_RUN);
+    assert!(2 * (pins.len() + 2) > MAX_ROWS && n - 2 - pins[24] > PLAIN_RUN);
+    let (curve, _) = pinned_rod(n, &pins);
     let mut chain = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
     let mut plain = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
     plain.options.plain_elimination = PlainLimits { rows: 0, run: usize::MAX };
-    let (mut a, mut b) = (State::rest(&curve), State::rest(&curve));
-    for s in 1..=3 {
-        cons.set(n - 1, Dof::X, (n - 1) as f64 + s as f64);
-        cons.set(n - 1, Dof::Y, 2.0 * s as f64);
-        let ea = chain.solve(step(&a, &cons)).expect("the chain solve converges");
-        let eb = plain.solve(step(&b, &cons)).expect("the plain elimination converges at this length");
-        assert!(ea.report.iterations <= eb.report.iterations, "step {s}: {:?} against {:?}", ea.report, eb.report);
-        (a, b) = (ea.state, eb.state);
-        let apart = (0..n).map(|v| (a.point(v) - b.point(v)).norm()).fold(0.0, f64::max);
-        assert!(apart <= 1e-9 * n as f64, "step {s}: {apart:e} apart");
-        assert!(max_residual_free(&mut chain, &a, &cons) <= 1e-9, "step {s}");
-        for &v in &pins {
-            assert_eq!((a.point(v).x, a.point(v).y), (v as f64, 0.0));
-        }
+    let targets: Vec<(f64, f64)> = (1..=3).map(|s| (s as f64, 2.0 * s as f64)).collect();
+    for (s, (tested, reference)) in drag_alike(n, &pins, &mut chain, &mut plain, &targets).into_iter().enumerate() {
+        assert!(tested <= reference, "step {s}: {tested} iterations against {reference}");
     }
 }

@@ -29,7 +29,8 @@
 //! [ -C_N  -C_R     0   ] [ l  ]   [ -g  ]
 //! ```
 //!
-//! whose Schur complement `T` of `K_NN` is at most a few dozen rows. By
+//! whose Schur complement `T` of `K_NN` has a row per constraint (at most
+//! [`MAX_ROWS`], or [`MAX_LONG_ROWS`] beside a long free stretch). By
 //! Haynsworth's inertia additivity the tangent on the free dofs has
 //! `neg(K_NN) + neg(T) - |C|` negative eigenvalues, which tells a stable
 //! equilibrium from a saddle as the plain factorisation does. A closed curve
@@ -41,8 +42,8 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use super::blocks::{BlockTridiag, invert_pivot, put3, v3};
 
 /// Constraint rows joined through the dense system at most where no stretch
-/// of more than [`PLAIN_RUN`] vertices is free; past this the caller falls
-/// back to the plain elimination.
+/// of more than [`PlainLimits::run`] vertices is free; past this the caller
+/// falls back to the plain elimination.
 pub const MAX_ROWS: usize = 48;
 
 /// Constraint rows joined through the dense system at most where some
@@ -51,14 +52,19 @@ pub const MAX_ROWS: usize = 48;
 /// factorisation, slow but sure. Measured: 30 pins in a 100,000-vertex
 /// rod's first 1,000 vertices (62 rows), its end dragged: the plain
 /// elimination did not converge in 585 iterations (4 minutes 48); the
-/// chain solve took 2 iterations a step, 270-540 ms. 100 pins in the first
-/// 2,000 (202 rows): 2 iterations, 0.7-0.9 s a step.
-pub const MAX_LONG_ROWS: usize = 256;
+/// chain solve took 2 iterations a step, 270-540 ms (100 pins in the first
+/// 2,000, 202 rows: 2 iterations, 0.7-0.9 s a step). Memory bounds it: the
+/// factor keeps a column of `3 n` entries per row, 2.4 MB per row at
+/// 100,000 vertices (300 MB at this bound).
+pub const MAX_LONG_ROWS: usize = 128;
 
 /// Constraint rows past which the plain elimination is the cheaper solve
-/// where it is accurate (see [`PLAIN_RUN`]), by default: each row costs
-/// the chain solve a column solved with every factorisation, and dot
-/// products with every step. Measured on rods of 10,000 and 100,000
+/// where it is accurate (see [`PLAIN_RUN`]): each row costs the chain solve
+/// a column solved with every factorisation, and dot products with every
+/// step. Not the default ([`PlainLimits::rows`] is [`MAX_ROWS`]): the plain
+/// elimination lacks the chain solve's safeguards on indefinite tangents
+/// (its inertia check, saddle splits, modified and shifted steps), and was
+/// measured on drags only. Measured on rods of 10,000 and 100,000
 /// vertices, clamped, with pins spread evenly and the end dragged (ms per
 /// drag step, chain / plain): 6 pins (14 rows) 14-16 / 16-39 and 92-118 /
 /// 117-157; 9 pins (20 rows) 16-20 / 15-22 and 130-190 / 140-166; 12 pins
@@ -67,7 +73,7 @@ pub const MAX_LONG_ROWS: usize = 256;
 pub const PLAIN_ROWS: usize = 20;
 
 /// Vertices without a prescribed position in a row, at most, for the plain
-/// elimination to take over past [`PLAIN_ROWS`]: its factor in absolute
+/// elimination to take a mask over from the chain solve: its factor in absolute
 /// coordinates loses the accuracy Newton needs along long free stretches.
 /// Measured with 12 pins in a rod's first 1,000 vertices and its end
 /// dragged: a free tail of 9,000 vertices took 2 iterations as the chain
@@ -76,9 +82,12 @@ pub const PLAIN_ROWS: usize = 20;
 pub const PLAIN_RUN: usize = 10_000;
 
 /// When the plain elimination takes a mask from the chain solve: past
-/// `rows` constraint rows (and [`MAX_ROWS`]) where no stretch of more than
-/// `run` vertices is free (defaults [`PLAIN_ROWS`] and [`PLAIN_RUN`]), and
-/// past [`MAX_LONG_ROWS`] where one is.
+/// `rows` constraint rows (and never later than [`MAX_ROWS`]) where no
+/// stretch of more than `run` vertices is free, and past [`MAX_LONG_ROWS`]
+/// (whatever `rows` says) where one is. The default, `rows` at
+/// [`MAX_ROWS`] and `run` at [`PLAIN_RUN`], leaves to it only what the
+/// chain solve cannot take; [`PLAIN_ROWS`] rows would be faster on long
+/// curves with many pins.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PlainLimits {
     pub rows: usize,
@@ -87,7 +96,7 @@ pub struct PlainLimits {
 
 impl Default for PlainLimits {
     fn default() -> Self {
-        PlainLimits { rows: PLAIN_ROWS, run: PLAIN_RUN }
+        PlainLimits { rows: MAX_ROWS, run: PLAIN_RUN }
     }
 }
 
@@ -572,8 +581,9 @@ fn column(pool: &mut Vec<Vec<f64>>, n3: usize) -> Vec<f64> {
 /// (each overwritten whole, so never cleared).
 #[derive(Clone, Debug)]
 pub struct ChainSolve {
-    /// The masks left to the plain elimination.
-    pub plain: PlainLimits,
+    /// The masks left to the plain elimination (see
+    /// [`ChainSolve::set_plain_limits`]).
+    plain: PlainLimits,
     factor: ChainFactor,
     /// What the latest mask asks of the solve, kept while the mask stays.
     layout: Option<Layout>,
@@ -752,6 +762,17 @@ impl ChainSolve {
     /// Forgets the prepared factor (its tangent is no longer near).
     pub fn forget(&mut self) {
         self.prepared = None;
+    }
+
+    /// Sets which masks are left to the plain elimination; where that
+    /// changes, the layout and the prepared factor (made under the old
+    /// limits) are dropped, so that no step reuses them.
+    pub fn set_plain_limits(&mut self, plain: PlainLimits) {
+        if self.plain != plain {
+            self.plain = plain;
+            self.layout = None;
+            self.forget();
+        }
     }
 
     /// A direction of negative curvature of the tangent `krel` on the
@@ -1213,6 +1234,8 @@ mod tests {
         assert_eq!(longest_free_run(&mask(10, &[3, 5], true), true), 7);
         assert_eq!(longest_free_run(&mask(10, &[4, 9], true), false), 4);
         assert_eq!(longest_free_run(&mask(10, &[4, 9], true), true), 4);
+        assert_eq!(longest_free_run(&mask(10, &[0, 3], true), true), 6);
+        assert_eq!(longest_free_run(&mask(10, &[0], true), true), 9);
         let mut only_y = mask(10, &[], false);
         only_y[3 * 6 + 1] = true;
         assert_eq!(longest_free_run(&only_y, false), 6);
@@ -1221,7 +1244,8 @@ mod tests {
 
     /// Past `plain.rows` (and [`MAX_ROWS`]) constraint rows a mask goes to
     /// the plain elimination, unless some free stretch is longer than
-    /// [`PLAIN_RUN`]; then past [`MAX_LONG_ROWS`] only.
+    /// `plain.run`; then past [`MAX_LONG_ROWS`] only. By default only what
+    /// the chain solve cannot take.
     #[test]
     fn many_rows_go_to_the_plain_elimination_unless_a_long_stretch_is_free() {
         // a clamp at 0 and `k` pins (x and y) spread over the first `span` vertices
@@ -1229,24 +1253,32 @@ mod tests {
         let rows = |k: usize| 2 * (k + 1);
         let def = PlainLimits::default();
         let rows_up_to = |rows: usize| PlainLimits { rows, ..def };
+        let fast = rows_up_to(PLAIN_ROWS);
         let few = (PLAIN_ROWS / 2) - 1;
-        assert!(rows(few) <= PLAIN_ROWS);
-        assert!(Layout::new(&pinned(1000, few, 999), false, def).is_some());
-        assert!(Layout::new(&pinned(1000, 12, 999), false, def).is_none());
-        assert!(Layout::new(&pinned(1000, 12, 999), true, def).is_none());
-        assert!(Layout::new(&pinned(1000, 12, 999), false, rows_up_to(MAX_ROWS)).is_some());
+        assert!(rows(few) <= PLAIN_ROWS && rows(12) > PLAIN_ROWS);
+        assert!(Layout::new(&pinned(1000, few, 999), false, fast).is_some());
+        assert!(Layout::new(&pinned(1000, 12, 999), false, fast).is_none());
+        assert!(Layout::new(&pinned(1000, 12, 999), true, fast).is_none());
+        assert!(Layout::new(&pinned(1000, 12, 999), false, def).is_some());
         let long = PLAIN_RUN + 1100;
-        assert!(Layout::new(&pinned(long, 12, 1000), false, def).is_some());
-        assert!(Layout::new(&pinned(long, 12, long - 1), false, def).is_none());
-        // past MAX_ROWS: the plain elimination where every stretch is short,
-        // the chain solve up to MAX_LONG_ROWS where one is long
+        assert!(Layout::new(&pinned(long, 12, 1000), false, fast).is_some());
+        assert!(Layout::new(&pinned(long, 12, long - 1), false, fast).is_none());
+        // a free stretch of exactly `run` vertices is short; one more is long
+        let tail = pinned(1000, 12, 120);
+        let run = longest_free_run(&tail, false);
+        assert!(Layout::new(&tail, false, PlainLimits { rows: PLAIN_ROWS, run }).is_none());
+        assert!(Layout::new(&tail, false, PlainLimits { rows: PLAIN_ROWS, run: run - 1 }).is_some());
+        // past MAX_ROWS: the plain elimination where every stretch is short
+        // (whatever `rows` asks), the chain solve up to MAX_LONG_ROWS where
+        // one is long
         let past = MAX_ROWS / 2;
         assert!(rows(past) > MAX_ROWS);
         assert!(Layout::new(&pinned(long, past, long - 1), false, rows_up_to(usize::MAX)).is_none());
-        assert!(Layout::new(&pinned(long, past, 1000), false, rows_up_to(MAX_ROWS)).is_some());
+        assert!(Layout::new(&pinned(long, past, 1000), false, def).is_some());
+        assert!(Layout::new(&pinned(long, past, 1000), false, rows_up_to(0)).is_some());
         let too_many = MAX_LONG_ROWS / 2;
         assert!(rows(too_many) > MAX_LONG_ROWS);
-        assert!(Layout::new(&pinned(long, too_many, 1000), false, rows_up_to(MAX_ROWS)).is_none());
+        assert!(Layout::new(&pinned(long, too_many, 1000), false, def).is_none());
     }
 
     /// A step solves its right-hand side in the pass that solves the

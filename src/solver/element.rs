@@ -89,15 +89,17 @@ fn turn_from<L: Lanes>(c: L, s: L, dx: L, dy: L) -> L {
 /// The arithmetic the element's formulas are written in: one element
 /// (`f64`), or four side by side (`wide::f64x4`, what the assembly
 /// evaluates). Both do the same operations in the same order (`+ - * /`
-/// and `sqrt` round as IEEE says in either, and `atan2` is `wide`'s, a
-/// cephes polynomial, for both), so an element's results have the same
-/// bits whichever way it is evaluated: the residual's floors, the line
-/// search's energies and the assembly agree to the last bit.
+/// and `sqrt` round as IEEE says in either, and `atan2` is the standard
+/// library's, lane by lane), so an element's results have the same bits
+/// whichever way it is evaluated: the residual's floors, the line search's
+/// energies and the assembly agree to the last bit. (`wide`'s own `atan2`,
+/// a polynomial within two units in the last place, made an assembly 1.5
+/// times faster still, but changes bits, and with them which branch the
+/// fuzzed far one-step drag of `tests/solver_robustness.rs` ends on.)
 pub trait Lanes: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> + AddAssign {
     fn splat(x: f64) -> Self;
     fn sqrt(self) -> Self;
-    /// The angle of `(x, self)` in `(-pi, pi]`, within two units in the
-    /// last place.
+    /// The angle of `(x, self)` in `(-pi, pi]`.
     fn atan2(self, x: Self) -> Self;
     /// [`wrap_angle`] of each lane.
     fn wrap(self) -> Self;

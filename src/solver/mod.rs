@@ -83,11 +83,13 @@ pub struct SolverOptions {
     /// motion from where that one ended (see [`Solver::substep`]).
     pub second_order_predictor: bool,
     /// Which masks a solve factors in absolute coordinates (the plain
-    /// elimination) rather than along the chain: past `rows` constraint
-    /// rows (two per prescribed position, two for a closed curve's closure)
-    /// where no stretch of more than `run` vertices has no prescribed
-    /// position. See [`chain::PLAIN_ROWS`] and [`chain::PLAIN_RUN`], the
-    /// defaults, and their measurements.
+    /// elimination) rather than along the chain (see [`chain::PlainLimits`]):
+    /// by default only those with more constraint rows than the chain solve
+    /// takes (two per prescribed position, two for a closed curve's
+    /// closure: [`chain::MAX_ROWS`], or [`chain::MAX_LONG_ROWS`] where a
+    /// stretch of more than [`chain::PLAIN_RUN`] vertices has no prescribed
+    /// position). Fewer rows ([`chain::PLAIN_ROWS`]) are faster on long
+    /// curves with many pins, without the chain solve's safeguards.
     pub plain_elimination: chain::PlainLimits,
 }
 
@@ -509,11 +511,12 @@ impl Solver {
     /// The count comes from the chain solve's inertia (accurate on long
     /// curves, see [`chain`]), or from the plain factorisation where that
     /// does not apply (too many constraint rows, a singular border). (It
-    /// takes the chain solve up to [`chain::MAX_ROWS`] rows, however many
+    /// takes the chain solve wherever the default
+    /// [`chain::PlainLimits`] do, whatever
     /// [`SolverOptions::plain_elimination`] leaves to it in a solve: a count
     /// is for accuracy, not speed.)
     pub fn negative_eigenvalues(&mut self, state: &State, constraints: &Constraints) -> Result<usize, blocks::SingularBlock> {
-        self.chain.plain = chain::PlainLimits { rows: chain::MAX_ROWS, run: chain::PLAIN_RUN };
+        self.chain.set_plain_limits(chain::PlainLimits::default());
         let fixed = constraints.fixed_mask(self.n);
         // A rigid motion left free makes the restricted tangent singular:
         // say so (naming the vertex a solve would hold it at) rather than
@@ -849,7 +852,7 @@ impl Solver {
     /// sub-steps, then loads, with arc-length continuation past limit points.
     /// On failure nothing is changed and the error says why.
     pub fn solve(&mut self, step: Step<'_>) -> Result<Equilibrium, SolveError> {
-        self.chain.plain = self.options.plain_elimination;
+        self.chain.set_plain_limits(self.options.plain_elimination);
         let mut work = [self.pooled(), self.pooled(), self.pooled()];
         let [f0, f1, q] = &mut work;
         let result = self.solve_from(step, f0, f1, q);
