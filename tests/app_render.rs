@@ -111,6 +111,29 @@ fn help_scrolls_from_what_shows_after_a_resize_and_by_pages() {
     assert_eq!(page(vec![key('?'), pd]), page(keys(&format!("?{}", "j".repeat(10)))), "PageDown scrolls ten lines");
 }
 
+/// The first line inside the help's box on a screen.
+fn help_top_line(screen: &str) -> String {
+    let lines: Vec<&str> = screen.lines().collect();
+    let title = lines.iter().position(|l| l.contains(" help")).expect("the help shows");
+    lines[title + 1].split('│').nth(1).expect("a line inside the box").to_string()
+}
+
+/// A resize keeps what the help shows at its top: the entry there at 100
+/// columns (keys beside their descriptions) is at the top at 40 (its
+/// description wrapped under its keys), and back.
+#[test]
+fn a_resize_keeps_the_help_entry_at_the_top() {
+    let mut events = keys(&format!("?{}", "j".repeat(12)));
+    let wide = help_top_line(&screen(&mut default_app(), 100, 30, events.clone()));
+    let entry_keys = wide.get(2..20).expect("keys in their column").trim().to_string();
+    assert!(!entry_keys.is_empty(), "{wide:?}");
+    events.push(Event::Resize(40, 12));
+    let narrow = help_top_line(&screen(&mut default_app(), 100, 30, events.clone()));
+    assert_eq!(narrow.trim(), entry_keys, "at 40 columns the top shows {narrow:?}, not the entry of {wide:?}");
+    events.push(Event::Resize(100, 30));
+    assert_eq!(help_top_line(&screen(&mut default_app(), 100, 30, events)), wide);
+}
+
 /// The help's lines fit every width and say everything the one-line form
 /// says, word for word, in order.
 #[test]

@@ -36,12 +36,22 @@ pub use transform::{View, Viewport};
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Mode {
     Normal,
-    /// The help overlay, scrolled by this many lines.
-    Help { scroll: u16 },
+    /// The help overlay, scrolled to show `top` first.
+    Help { top: HelpTop },
     /// Typing a `:` command.
     CommandLine(String),
     /// Quit asked with unsaved changes: save first?
     ConfirmQuit,
+}
+
+/// Where the help overlay is scrolled to: the first line shown is line
+/// `row` of entry `entry`'s wrapped lines (see [`App::help_lines_within`]).
+/// Kept by entry, not by line of the overlay, so that a resize, which
+/// wraps the entries again, keeps what shows at the top.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct HelpTop {
+    pub entry: usize,
+    pub row: usize,
 }
 
 /// A line for the user: information or an error.
@@ -130,8 +140,10 @@ pub struct App {
     pub(crate) interrupt: Option<Interrupt>,
     /// The canvas area of the last draw (for mouse mapping).
     pub(crate) canvas_area: Cell<Rect>,
-    /// How far the help could scroll at the last draw (`j` stops there).
+    /// How far the help could scroll at the last draw (`j` stops there),
+    /// in lines of the width its text was wrapped to.
     pub(crate) help_max_scroll: Cell<u16>,
+    pub(crate) help_width: Cell<usize>,
     /// Whether the last draw found the terminal too small for the editor
     /// (keys then do nothing unseen: only `q` quits, with nothing unsaved).
     pub(crate) too_small: Cell<bool>,
@@ -229,6 +241,7 @@ impl App {
             interrupt: None,
             canvas_area: Cell::new(Rect::default()),
             help_max_scroll: Cell::new(u16::MAX),
+            help_width: Cell::new(usize::MAX),
             too_small: Cell::new(false),
             error_count: 0,
         };

@@ -10,7 +10,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use super::action::Action;
-use super::{App, Drag, Message, Mode, SolveInfo};
+use super::{App, Drag, HelpTop, Message, Mode, SolveInfo};
 use crate::model::{Constraints, Dof, Load, Material, ModelKind, Point, State, Theory, Vector};
 use crate::solver::{Equilibrium, SolveError, Solver, Step};
 
@@ -138,21 +138,13 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
         Action::Help => {
             app.mode = match app.mode {
                 Mode::Help { .. } => Mode::Normal,
-                _ => Mode::Help { scroll: 0 },
+                _ => Mode::Help { top: HelpTop::default() },
             }
         }
-        Action::HelpScrollDown => {
-            if let Mode::Help { scroll } = &mut app.mode {
-                *scroll = scroll.saturating_add(lines).min(app.help_max_scroll.get());
-            }
-        }
-        Action::HelpScrollUp => {
-            if let Mode::Help { scroll } = &mut app.mode {
-                // (from where the last draw showed it: a terminal grown since
-                // scrolls less far)
-                *scroll = (*scroll).min(app.help_max_scroll.get()).saturating_sub(lines);
-            }
-        }
+        // (from where the last draw showed it, in its lines: a terminal
+        // grown since scrolls less far)
+        Action::HelpScrollDown => app.scroll_help(|row| row.saturating_add(usize::from(lines))),
+        Action::HelpScrollUp => app.scroll_help(|row| row.saturating_sub(usize::from(lines))),
         Action::CommandLine => app.mode = Mode::CommandLine(String::new()),
         Action::CommandInsert(c) => {
             if let Mode::CommandLine(s) = &mut app.mode

@@ -17,7 +17,7 @@ use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
 
 use super::commands::{COMMANDS, LEGEND, LINE_COMMANDS, MOUSE, keys_text};
 use super::transform::Viewport;
-use super::{App, Mode};
+use super::{App, HelpTop, Mode};
 use crate::model::{Dof, Point};
 
 /// The smallest screen the layout needs.
@@ -376,6 +376,11 @@ impl App {
     /// a narrow screen (under 40 columns) each description goes under its
     /// keys instead, indented.
     pub fn help_lines_within(width: usize) -> Vec<String> {
+        Self::help_blocks_within(width).into_iter().flatten().collect()
+    }
+
+    /// [`App::help_lines_within`], each entry's lines apart.
+    fn help_blocks_within(width: usize) -> Vec<Vec<String>> {
         let wrap = |text: &str, first: &str, rest: &str| -> Vec<String> {
             let options = textwrap::Options::new(width.max(first.len() + 8))
                 .initial_indent(first)
@@ -383,8 +388,9 @@ impl App {
                 .word_splitter(textwrap::WordSplitter::NoHyphenation);
             textwrap::wrap(text, options).into_iter().map(|l| l.into_owned()).collect()
         };
-        let mut lines = Vec::new();
+        let mut blocks = Vec::new();
         for (keys, help) in Self::help_entries() {
+            let mut lines = Vec::new();
             match help {
                 None => lines.extend(wrap(&keys, "", "  ")),
                 Some(help) if width >= 40 => {
@@ -403,15 +409,30 @@ impl App {
                     lines.extend(wrap(help, "      ", "      "));
                 }
             }
+            blocks.push(lines);
         }
-        lines
+        blocks
     }
 
-    fn draw_help(&self, area: Rect, scroll: u16, buf: &mut Buffer) {
+    /// Scrolls the help from where the last draw showed it to the line
+    /// `to(line)` of the text as that draw wrapped it, within its end.
+    pub(crate) fn scroll_help(&mut self, to: impl Fn(usize) -> usize) {
+        if let Mode::Help { top } = &mut self.mode {
+            let blocks = Self::help_blocks_within(self.help_width.get());
+            let end = usize::from(self.help_max_scroll.get());
+            *top = help_top_at(&blocks, to(help_line_of(&blocks, *top).min(end)).min(end));
+        }
+    }
+
+    fn draw_help(&self, area: Rect, top: HelpTop, buf: &mut Buffer) {
         // The whole width of a narrow canvas (no marker shows half beside
         // it), at most 92 columns of a wide one.
         let width = area.width.min(92);
-        let lines = Self::help_lines_within(usize::from(width.saturating_sub(2)));
+        let text_width = usize::from(width.saturating_sub(2));
+        let blocks = Self::help_blocks_within(text_width);
+        let scroll = u16::try_from(help_line_of(&blocks, top)).unwrap_or(u16::MAX);
+        let lines: Vec<String> = blocks.into_iter().flatten().collect();
+        self.help_width.set(text_width);
         let height = area.height.min(lines.len() as u16 + 2);
         if width < 4 || height < 3 {
             return;
@@ -432,6 +453,29 @@ impl App {
         let text: Vec<Line> = lines.into_iter().skip(scroll as usize).map(Line::from).collect();
         Paragraph::new(text).block(Block::bordered().title(title)).render(box_area, buf);
     }
+}
+
+/// The line of the help text (its entries' lines, `blocks`, one after
+/// another) that `top` names: within its entry, which a narrower wrap may
+/// have made shorter.
+fn help_line_of(blocks: &[Vec<String>], top: HelpTop) -> usize {
+    let before: usize = blocks.iter().take(top.entry).map(Vec::len).sum();
+    let within = blocks.get(top.entry).map_or(0, |b| top.row.min(b.len().saturating_sub(1)));
+    before + within
+}
+
+/// The entry and line within it of line `line` of the help text (the last
+/// line past its end).
+fn help_top_at(blocks: &[Vec<String>], line: usize) -> HelpTop {
+    let mut left = line;
+    for (entry, block) in blocks.iter().enumerate() {
+        if left < block.len() {
+            return HelpTop { entry, row: left };
+        }
+        left -= block.len();
+    }
+    let entry = blocks.len().saturating_sub(1);
+    HelpTop { entry, row: blocks.last().map_or(0, |b| b.len().saturating_sub(1)) }
 }
 
 /// A float rounded to `digits` decimals for display, without "-0".
@@ -507,8 +551,8 @@ impl Widget for &App {
         Paragraph::new(self.vertex_status_within(width)).style(dim).render(row(0, 1), buf);
         Paragraph::new(self.solve_status_within(width)).style(dim).render(row(1, 1), buf);
         Paragraph::new(bottom).wrap(Wrap { trim: false }).render(row(2, rows), buf);
-        if let Mode::Help { scroll } = self.mode {
-            self.draw_help(canvas, scroll, buf);
+        if let Mode::Help { top } = self.mode {
+            self.draw_help(canvas, top, buf);
         }
     }
 }
