@@ -144,6 +144,29 @@ fn svg_dash_goes_to_standard_output_and_two_outputs_there_are_refused() {
     assert!(!dir.join("-").exists(), "no file named -");
 }
 
+/// `--timeout` stops a replay that runs too long: the solve under way is
+/// cancelled, play fails naming the key, and writes nothing; within the
+/// limit the outputs are those without it.
+#[test]
+fn timeout_stops_a_long_replay_at_a_named_key_and_writes_nothing() {
+    let (scene, keys, out) = (tmp("rod20k.json"), tmp("many.keys"), tmp("timed-out.json"));
+    let points: Vec<String> = (0..20_000).map(|i| format!("[{i}, 0]")).collect();
+    let json = format!(r#"{{"version": 1, "curve": {{"points": [{}], "closed": false}}, "constraints": [{{"vertex": 0, "fix": ["x", "y", "theta"]}}]}}"#, points.join(", "));
+    std::fs::write(&scene, json).unwrap();
+    std::fs::write(&keys, vec!["k"; 100].join(" ")).unwrap();
+    let _ = std::fs::remove_file(&out);
+    let run = bin().arg("play").arg(&scene).arg(&keys).args(["--timeout", "0.2", "--out"]).arg(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success(), "100 drags of 20,000 vertices in 0.2 s?");
+    assert!(err.contains("the time limit of 0.2 s ran out at line 1, column "), "{err}");
+    assert!(!out.exists(), "nothing written");
+    let plain = ok(bin().args(["play", SCENE, KEYS]).output().unwrap());
+    let limited = ok(bin().args(["play", SCENE, KEYS, "--timeout", "600"]).output().unwrap());
+    assert_eq!(limited.stdout, plain.stdout);
+    let bad = bin().args(["play", SCENE, KEYS, "--timeout", "0"]).output().unwrap();
+    assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("positive number of seconds"));
+}
+
 #[test]
 fn svg_is_the_final_curve_as_export_draws_it_and_deterministic() {
     let (a, b, result, exported) = (tmp("a.svg"), tmp("b.svg"), tmp("r.json"), tmp("e.svg"));

@@ -1,5 +1,5 @@
 //! `flexcurve play SCENE.json KEYS [--size 80x24] [--out RESULT.json]
-//! [--svg OUT.svg] [--screen]`: replays a key script on a scene, headless,
+//! [--svg OUT.svg] [--screen] [--timeout SECONDS]`: replays a key script on a scene, headless,
 //! through the editor's own run loop (see [`crate::playback`]).
 //!
 //! Outputs: the final scene (the core's result format, with `state` and
@@ -43,6 +43,10 @@ pub struct Args {
     /// Print the final screen as text on standard output.
     #[arg(long)]
     pub screen: bool,
+    /// Stop after this many seconds: the solve under way is cancelled and
+    /// play fails, naming the key it stopped at, with nothing written.
+    #[arg(long, value_name = "SECONDS", value_parser = parse_timeout)]
+    pub timeout: Option<std::time::Duration>,
     /// Exit non-zero, after writing the outputs, if the editor showed an
     /// error on the way (a key or command that does not exist, a failed solve...), each
     /// listed with the position of its key.
@@ -60,6 +64,16 @@ pub fn parse_size(s: &str) -> Result<(u16, u16), String> {
         return Err(bad());
     }
     Ok((c, r))
+}
+
+/// Reads a positive number of seconds (`2.5`).
+pub fn parse_timeout(s: &str) -> Result<std::time::Duration, String> {
+    let bad = || format!("bad timeout \"{s}\": expected a positive number of seconds, for example 2.5");
+    let secs: f64 = s.trim().parse().map_err(|_| bad())?;
+    if !(secs > 0.0) {
+        return Err(bad());
+    }
+    std::time::Duration::try_from_secs_f64(secs).map_err(|_| bad())
 }
 
 fn read_script(path: &Path) -> Result<String, Box<dyn std::error::Error>> {
@@ -100,7 +114,7 @@ pub fn run(args: &Args) -> CliResult {
         super::open_scene(&args.scene)?.0
     };
     let text = read_script(&args.keys)?;
-    let out = playback::run(scene, text.as_str(), args.size).map_err(|e| match e {
+    let out = playback::run_within(scene, text.as_str(), args.size, args.timeout).map_err(|e| match e {
         PlaybackError::Script(e) => fail(format!("{}: {e}", args.keys.display())),
         PlaybackError::Scene(e) => fail(format!("{}: {e}", args.scene.display())),
         e => fail(format!("{}: {e}", args.keys.display())),
@@ -140,6 +154,10 @@ mod tests {
     fn sizes() {
         assert_eq!(parse_size("80x24"), Ok((80, 24)));
         assert_eq!(parse_size("100X30"), Ok((100, 30)));
+        assert_eq!(parse_timeout("2.5"), Ok(std::time::Duration::from_millis(2500)));
+        for bad in ["0", "-1", "nan", "inf", "1e300", "", "x"] {
+            assert!(parse_timeout(bad).is_err(), "{bad}");
+        }
         for bad in ["80", "x24", "0x24", "80x0", "1001x5", "axb", "80x24x3", ""] {
             assert!(parse_size(bad).is_err(), "{bad}");
         }

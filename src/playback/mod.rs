@@ -74,6 +74,8 @@ pub enum PlaybackError {
     NothingToCancel { at: Pos },
     #[error("the snapshots of this script exceed {MAX_FRAME_TEXT} bytes of screen text: take fewer or smaller ones")]
     TooMuchOutput,
+    #[error("the time limit of {seconds} s ran out at {at} (its solve cancelled, nothing after it replayed)")]
+    TimedOut { seconds: f64, at: Pos },
     #[error("editor run loop: {0}")]
     Io(#[from] io::Error),
 }
@@ -160,10 +162,22 @@ struct ScriptSource<'a> {
     cancel: Rc<std::cell::Cell<bool>>,
     /// Where that `@cancel` is.
     cancel_at: Pos,
+    /// When the replay must stop; whether a solve was cancelled because it
+    /// had (set by the editor's interrupt check), and whether the replay
+    /// stopped for it (at the last event).
+    deadline: Option<std::time::Instant>,
+    deadline_hit: Rc<std::cell::Cell<bool>>,
+    timed_out: bool,
 }
 
 impl EventSource for ScriptSource<'_> {
     fn next_event(&mut self) -> io::Result<Option<Event>> {
+        // (time that runs out after the last step changes nothing)
+        let left = self.next < self.script.len();
+        if self.deadline_hit.get() || (left && self.next > 0 && self.deadline.is_some_and(|d| std::time::Instant::now() >= d)) {
+            self.timed_out = true;
+            return Ok(None);
+        }
         if self.cancel.replace(false) {
             self.shared.borrow_mut().unused_cancel = Some(self.cancel_at);
             return Ok(None);
@@ -204,6 +218,16 @@ impl EventSource for ScriptSource<'_> {
 /// without a file (`:w` alone reports that there is none; `:w FILE` writes
 /// FILE, as in the editor).
 pub fn run(scene: Scene, script: impl IntoScript, size: (u16, u16)) -> Result<Playback, PlaybackError> {
+    run_within(scene, script, size, None)
+}
+
+/// [`run`] within a time limit: once `limit` has passed since the call, the
+/// solve under way is cancelled and the replay stops there with
+/// [`PlaybackError::TimedOut`] (a limit that passes before the first event
+/// is handled, while the scene's own first solve runs, stops it at the
+/// first event).
+pub fn run_within(scene: Scene, script: impl IntoScript, size: (u16, u16), limit: Option<std::time::Duration>) -> Result<Playback, PlaybackError> {
+    let deadline = limit.and_then(|l| std::time::Instant::now().checked_add(l));
     let script = script.into_script()?;
     let (w, h) = size;
     if !(1..=MAX_SIZE).contains(&w) || !(1..=MAX_SIZE).contains(&h) {
@@ -213,9 +237,18 @@ pub fn run(scene: Scene, script: impl IntoScript, size: (u16, u16)) -> Result<Pl
     let mut terminal = Terminal::new(TestBackend::new(w, h)).map_err(io::Error::other)?;
     let shared = Rc::new(RefCell::new(Shared::default()));
     let cancel = Rc::new(std::cell::Cell::new(false));
-    if script.steps().contains(&Step::Cancel) {
-        let flag = Rc::clone(&cancel);
-        app.set_interrupt(move || flag.replace(false));
+    let deadline_hit = Rc::new(std::cell::Cell::new(false));
+    if script.steps().contains(&Step::Cancel) || deadline.is_some() {
+        let (flag, hit) = (Rc::clone(&cancel), Rc::clone(&deadline_hit));
+        // (a cancel by the script is taken first, so that it is not left
+        // pending when the time runs out in the same solve)
+        app.set_interrupt(move || {
+            flag.replace(false) || {
+                let past = deadline.is_some_and(|d| std::time::Instant::now() >= d);
+                hit.set(hit.get() || past);
+                past
+            }
+        });
     }
     let mut source = ScriptSource {
         script: &script,
@@ -224,6 +257,9 @@ pub fn run(scene: Scene, script: impl IntoScript, size: (u16, u16)) -> Result<Pl
         shared: Rc::clone(&shared),
         cancel,
         cancel_at: Pos::default(),
+        deadline,
+        deadline_hit,
+        timed_out: false,
     };
     let observer_shared = Rc::clone(&shared);
     let mut observer = move |app: &App, buf: &Buffer| {
@@ -241,6 +277,10 @@ pub fn run(scene: Scene, script: impl IntoScript, size: (u16, u16)) -> Result<Pl
         }
     };
     app::run(&mut terminal, &mut app, &mut source, &mut observer)?;
+    if source.timed_out || source.deadline_hit.get() {
+        let seconds = limit.map_or(0.0, |l| l.as_secs_f64());
+        return Err(PlaybackError::TimedOut { seconds, at: source.last });
+    }
     let quit = app.should_quit();
     if quit && source.next < script.len() {
         return Err(PlaybackError::QuitEarly { at: source.last, next: script.position(source.next) });
@@ -355,6 +395,9 @@ mod tests {
             shared: Rc::clone(&shared),
             cancel: Rc::default(),
             cancel_at: Pos::default(),
+            deadline: None,
+            deadline_hit: Rc::default(),
+            timed_out: false,
         };
         assert!(source.next_event().unwrap().is_none(), "the third snapshot passes the bound: playback stops");
         let s = shared.borrow();
