@@ -322,3 +322,18 @@ fn every_error_made_counts_once() {
     assert_eq!(count("zl"), 1);
     assert_eq!(count("l"), 0);
 }
+
+/// A time limit runs each solve on a worker thread (so that it can be
+/// cancelled); a failed solve there leaves the editor's solver as a solve
+/// in place does, so a script with a failed solve (a moment on a curve
+/// whose pins were dropped: no equilibrium) and drags after it replays the
+/// same, Newton counts included, with a limit as without.
+#[test]
+fn a_time_limit_changes_nothing_that_finishes_within_it() {
+    let script = "gd G kkk m kkk @snapshot end";
+    let plain = playback::run(scene(), script, (80, 24)).unwrap();
+    assert!(plain.errors.iter().any(|(_, text)| text.contains("failed")), "{:?}", plain.errors);
+    let limited = playback::run_within(scene(), script, (80, 24), Some(std::time::Duration::from_secs(600))).unwrap();
+    assert_eq!(state_json(&limited), state_json(&plain));
+    assert_eq!(limited.frames, plain.frames);
+}

@@ -305,8 +305,18 @@ impl App {
                 loads: &edit.loads,
             }),
             Some(check) => {
+                let rebuilt = fresh.is_some();
                 let solver = fresh.take().unwrap_or_else(|| self.solver.clone());
                 match solve_on_worker(solver, &self.state, &self.problem.loads, &edit, &mut check.0) {
+                    // A failed solve of the editor's own solver is kept, as a
+                    // solve in place keeps it: the next solve starts from the
+                    // same internals (its predictor's factor and corrections)
+                    // with or without an interrupt, so a script replays the
+                    // same with `--timeout` or `@cancel` as without.
+                    Worker::Done(solver, result) if result.is_err() && !rebuilt => {
+                        self.solver = solver;
+                        result
+                    }
                     Worker::Done(solver, result) => {
                         fresh = Some(solver);
                         result

@@ -432,7 +432,6 @@ impl App {
         let blocks = Self::help_blocks_within(text_width);
         let scroll = u16::try_from(help_line_of(&blocks, top)).unwrap_or(u16::MAX);
         let lines: Vec<String> = blocks.into_iter().flatten().collect();
-        self.help_width.set(text_width);
         let height = area.height.min(lines.len() as u16 + 2);
         if width < 4 || height < 3 {
             return;
@@ -441,7 +440,9 @@ impl App {
         let box_area = Rect::new(x, area.y, width, height);
         let visible = height - 2;
         let max_scroll = (lines.len() as u16).saturating_sub(visible);
+        // (the width and the end j stops at, of the same draw)
         self.help_max_scroll.set(max_scroll);
+        self.help_width.set(text_width);
         let scroll = scroll.min(max_scroll);
         let titles = if max_scroll > 0 {
             [" help: j/k scroll; ?, q or Esc close ".to_string(), " help: j/k scroll, q close ".to_string(), " help: j/k, q ".to_string(), " help ".to_string()]

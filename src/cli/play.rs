@@ -73,7 +73,7 @@ pub fn parse_timeout(s: &str) -> Result<std::time::Duration, String> {
     if !(secs > 0.0) {
         return Err(bad());
     }
-    std::time::Duration::try_from_secs_f64(secs).map_err(|_| bad())
+    std::time::Duration::try_from_secs_f64(secs).ok().filter(|d| !d.is_zero()).ok_or_else(bad)
 }
 
 fn read_script(path: &Path) -> Result<String, Box<dyn std::error::Error>> {
@@ -155,7 +155,7 @@ mod tests {
         assert_eq!(parse_size("80x24"), Ok((80, 24)));
         assert_eq!(parse_size("100X30"), Ok((100, 30)));
         assert_eq!(parse_timeout("2.5"), Ok(std::time::Duration::from_millis(2500)));
-        for bad in ["0", "-1", "nan", "inf", "1e300", "", "x"] {
+        for bad in ["0", "-1", "nan", "inf", "1e300", "1e-10", "", "x"] {
             assert!(parse_timeout(bad).is_err(), "{bad}");
         }
         for bad in ["80", "x24", "0x24", "80x0", "1001x5", "axb", "80x24x3", ""] {

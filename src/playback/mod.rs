@@ -17,8 +17,9 @@
 //! ```
 //!
 //! Playback is deterministic: the editor's solve timings are not shown, and
-//! nothing depends on the clock, so the same scene, script and size give the
-//! same frames and the same scene, byte for byte.
+//! nothing depends on the clock (but a time limit, [`run_within`], which
+//! fails rather than replay less), so the same scene, script and size give
+//! the same frames and the same scene, byte for byte.
 
 pub mod record;
 pub mod script;
@@ -74,8 +75,8 @@ pub enum PlaybackError {
     NothingToCancel { at: Pos },
     #[error("the snapshots of this script exceed {MAX_FRAME_TEXT} bytes of screen text: take fewer or smaller ones")]
     TooMuchOutput,
-    #[error("the time limit of {seconds} s ran out at {at} (its solve cancelled, nothing after it replayed)")]
-    TimedOut { seconds: f64, at: Pos },
+    #[error("the time limit of {seconds} s ran out at {at}{}: nothing after it was replayed", if *.cancelled { ", during its solve (cancelled)" } else { "" })]
+    TimedOut { seconds: f64, at: Pos, cancelled: bool },
     #[error("editor run loop: {0}")]
     Io(#[from] io::Error),
 }
@@ -172,9 +173,10 @@ struct ScriptSource<'a> {
 
 impl EventSource for ScriptSource<'_> {
     fn next_event(&mut self) -> io::Result<Option<Event>> {
-        // (time that runs out after the last step changes nothing)
-        let left = self.next < self.script.len();
-        if self.deadline_hit.get() || (left && self.next > 0 && self.deadline.is_some_and(|d| std::time::Instant::now() >= d)) {
+        // (time that runs out after the last event changes nothing: only
+        // snapshots and cancels may follow it)
+        let past = self.next > 0 && self.deadline.is_some_and(|d| std::time::Instant::now() >= d);
+        if self.deadline_hit.get() || (past && self.script.steps()[self.next..].iter().any(|s| matches!(s, Step::Event(_)))) {
             self.timed_out = true;
             return Ok(None);
         }
@@ -223,9 +225,9 @@ pub fn run(scene: Scene, script: impl IntoScript, size: (u16, u16)) -> Result<Pl
 
 /// [`run`] within a time limit: once `limit` has passed since the call, the
 /// solve under way is cancelled and the replay stops there with
-/// [`PlaybackError::TimedOut`] (a limit that passes before the first event
-/// is handled, while the scene's own first solve runs, stops it at the
-/// first event).
+/// [`PlaybackError::TimedOut`]. (The scene's own first solve, when the
+/// editor opens it, cannot be cancelled: a limit that passes during it
+/// stops the replay after the first event.)
 pub fn run_within(scene: Scene, script: impl IntoScript, size: (u16, u16), limit: Option<std::time::Duration>) -> Result<Playback, PlaybackError> {
     let deadline = limit.and_then(|l| std::time::Instant::now().checked_add(l));
     let script = script.into_script()?;
@@ -279,7 +281,7 @@ pub fn run_within(scene: Scene, script: impl IntoScript, size: (u16, u16), limit
     app::run(&mut terminal, &mut app, &mut source, &mut observer)?;
     if source.timed_out || source.deadline_hit.get() {
         let seconds = limit.map_or(0.0, |l| l.as_secs_f64());
-        return Err(PlaybackError::TimedOut { seconds, at: source.last });
+        return Err(PlaybackError::TimedOut { seconds, at: source.last, cancelled: source.deadline_hit.get() });
     }
     let quit = app.should_quit();
     if quit && source.next < script.len() {
