@@ -91,10 +91,14 @@ fn read_script(path: &Path) -> Result<String, Box<dyn std::error::Error>> {
     String::from_utf8(bytes).map_err(|e| fail(format!("{name}: not UTF-8 text: {e}")))
 }
 
+/// Whether an output is named `-`, standard output.
+fn dash(path: &Option<PathBuf>) -> bool {
+    path.as_deref() == Some(Path::new("-"))
+}
+
 /// Refuses two outputs on standard output (they would interleave), before
 /// any work.
 fn one_standard_output(args: &Args) -> CliResult {
-    let dash = |p: &Option<PathBuf>| p.as_deref() == Some(Path::new("-"));
     let takers: Vec<&str> = [(dash(&args.out), "--out -"), (dash(&args.svg), "--svg -"), (args.screen, "--screen")]
         .into_iter()
         .filter_map(|(on, name)| on.then_some(name))
@@ -131,8 +135,7 @@ pub fn run(args: &Args) -> CliResult {
     if let (Some(path), Some(svg)) = (&args.svg, &svg) {
         super::output(Some(path), svg)?;
     }
-    let svg_on_stdout = args.svg.as_deref() == Some(Path::new("-"));
-    if args.out.is_some() || !(args.screen || svg_on_stdout) {
+    if args.out.is_some() || !(args.screen || dash(&args.svg)) {
         super::output(args.out.as_deref(), &json)?;
     }
     if args.screen {

@@ -175,7 +175,7 @@ impl EventSource for ScriptSource<'_> {
     fn next_event(&mut self) -> io::Result<Option<Event>> {
         // (time that runs out after the last event changes nothing: only
         // snapshots and cancels may follow it)
-        let past = self.next > 0 && self.deadline.is_some_and(|d| std::time::Instant::now() >= d);
+        let past = self.next > 0 && passed(self.deadline);
         if self.deadline_hit.get() || (past && self.script.steps()[self.next..].iter().any(|s| matches!(s, Step::Event(_)))) {
             self.timed_out = true;
             return Ok(None);
@@ -223,6 +223,11 @@ pub fn run(scene: Scene, script: impl IntoScript, size: (u16, u16)) -> Result<Pl
     run_within(scene, script, size, None)
 }
 
+/// Whether the time limit's `deadline`, if any, has passed.
+fn passed(deadline: Option<std::time::Instant>) -> bool {
+    deadline.is_some_and(|d| std::time::Instant::now() >= d)
+}
+
 /// [`run`] within a time limit: once `limit` has passed since the call, the
 /// solve under way is cancelled and the replay stops there with
 /// [`PlaybackError::TimedOut`]. (The scene's own first solve, when the
@@ -246,7 +251,7 @@ pub fn run_within(scene: Scene, script: impl IntoScript, size: (u16, u16), limit
         // pending when the time runs out in the same solve)
         app.set_interrupt(move || {
             flag.replace(false) || {
-                let past = deadline.is_some_and(|d| std::time::Instant::now() >= d);
+                let past = passed(deadline);
                 hit.set(hit.get() || past);
                 past
             }

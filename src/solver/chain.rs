@@ -579,7 +579,7 @@ fn column(pool: &mut Vec<Vec<f64>>, n3: usize) -> Vec<f64> {
 /// Working storage of the chain solve: the factor, what was prepared with
 /// it for further right-hand sides, and vectors reused from call to call
 /// (each overwritten whole, so never cleared).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, Default)]
 pub struct ChainSolve {
     /// The masks left to the plain elimination (see
     /// [`ChainSolve::set_plain_limits`]).
@@ -611,8 +611,6 @@ struct Layout {
     /// The prescribed dofs (of `fixed`), in order.
     held: Vec<usize>,
     released: Option<usize>,
-    /// The [`ChainSolve::plain`] it was made with.
-    plain: PlainLimits,
 }
 
 impl Layout {
@@ -633,8 +631,9 @@ impl Layout {
         if closed {
             rows.extend((0..2).map(|comp| Row { comp, upto: n, base: false }));
         }
-        let short = longest_free_run(fixed, closed) <= plain.run;
-        if rows.len() > if short { plain.rows.min(MAX_ROWS) } else { MAX_LONG_ROWS } {
+        // (the free stretches matter only past the short curves' bound, which
+        // is below the long ones')
+        if rows.len() > plain.rows.min(MAX_ROWS) && (rows.len() > MAX_LONG_ROWS || longest_free_run(fixed, closed) <= plain.run) {
             return None;
         }
         let (zfixed, released) = chain_mask(fixed, closed);
@@ -647,7 +646,6 @@ impl Layout {
             turned: (0..n).filter(|&v| fixed[3 * v + 2]).collect(),
             held: (0..fixed.len()).filter(|&i| fixed[i]).collect(),
             released,
-            plain,
         })
     }
 }
@@ -683,12 +681,6 @@ struct Prepared {
     /// Diagonal scaling of `T`.
     d: Vec<f64>,
     eig: nalgebra::SymmetricEigen<f64, nalgebra::Dyn>,
-}
-
-impl Default for ChainSolve {
-    fn default() -> Self {
-        ChainSolve { plain: PlainLimits::default(), factor: ChainFactor::default(), layout: None, prepared: None, b0: Vec::new(), pool: Vec::new() }
-    }
 }
 
 impl ChainSolve {
@@ -852,11 +844,11 @@ impl ChainSolve {
         self.prepare_with(krel, fixed, pivots, None)
     }
 
-    /// Makes the layout that of the mask `fixed` (kept while the mask
-    /// stays); `None` where [`Layout::new`] leaves the mask to the plain
-    /// elimination.
+    /// Makes the layout that of the mask `fixed` (kept while the mask and
+    /// the limits stay: [`ChainSolve::set_plain_limits`] drops it); `None`
+    /// where [`Layout::new`] leaves the mask to the plain elimination.
     fn set_layout(&mut self, fixed: &[bool], closed: bool) -> Option<()> {
-        if !self.layout.as_ref().is_some_and(|l| l.closed == closed && l.fixed == fixed && l.plain == self.plain) {
+        if !self.layout.as_ref().is_some_and(|l| l.closed == closed && l.fixed == fixed) {
             self.layout = None;
             self.layout = Some(Layout::new(fixed, closed, self.plain)?);
         }
