@@ -47,6 +47,7 @@ use std::fmt;
 use crate::model::{Constraints, Curve, Load, Material, ModelError, ModelKind, Problem, State, load_vector_into};
 use blocks::{BlockTridiag, Factor};
 use element::{ElementRest, Evaluated, Lane};
+use wide::f64x4;
 
 /// Tuning of the solver; the defaults suit interactive editing.
 #[derive(Clone, Debug, PartialEq)]
@@ -327,6 +328,11 @@ struct FloorCache {
     /// (`u64::MAX`: none); sized when the solver is made.
     rows: Vec<[f64; 4]>,
     stamp: Vec<u64>,
+    /// How many vertices' floors the residuals ask for: the latest
+    /// residual's count, or half the one before if that was larger. Past
+    /// [`FLOOR_ROWS_DEMAND`] of the vertices, the assembly writes every
+    /// element's row with its evaluation (see [`Solver::assemble`]).
+    demand: usize,
 }
 
 /// Working vectors of [`Solver::newton_within`] and [`Solver::substep`]
@@ -382,7 +388,7 @@ impl Solver {
                 [0.0, 0.0, rest_q[3 * a + 2], pb.x - pa.x, pb.y - pa.y, rest_q[3 * b + 2]]
             })
             .collect();
-        let floors = FloorCache { assembly: 0, rows: vec![[0.0; 4]; elements.len()], stamp: vec![u64::MAX; elements.len()] };
+        let floors = FloorCache { assembly: 0, rows: vec![[0.0; 4]; elements.len()], stamp: vec![u64::MAX; elements.len()], demand: 0 };
         Ok(Solver {
             model,
             n,
@@ -589,7 +595,16 @@ impl Solver {
         let closed = self.krel.corner.is_some();
         // Elements joining (e, e + 1); a closed curve's last one closes it.
         let open = if closed { self.elements.len() - 1 } else { self.elements.len() };
-        let ctx = RunContext { model: self.model, q, hessian };
+        // Where the residuals have asked for the round-off floors of many
+        // vertices, each element's row of them is made with its evaluation
+        // here (the same bits as made alone later). Measured on the
+        // benchmark's 10,000-vertex ring dragged 100 steps: from the 20th
+        // step on, the residual after the predictor is within the tolerance
+        // but not its cheap floor, and asks for the floors of up to 90% of
+        // the vertices, each element evaluated again: a third of an
+        // assembly's time on average, where writing the rows costs a tenth.
+        let rows = self.floors.demand * FLOOR_ROWS_DEMAND > self.n;
+        let ctx = RunContext { model: self.model, q, hessian, assembly: rows.then_some(self.floors.assembly) };
         let (mut energy, mut floor);
         if open >= PARALLEL_ELEMENTS {
             // Two halves on two threads, each writing its own vertices; the
@@ -602,9 +617,11 @@ impl Solver {
             let (a1, a2) = self.gabs.split_at_mut(3 * mid);
             let (e1, e2) = self.elements[..open].split_at(mid);
             let (r1, r2) = self.rest_local[..open].split_at(mid);
+            let (f1, f2) = self.floors.rows[..open].split_at_mut(mid);
+            let (s1, s2) = self.floors.stamp[..open].split_at_mut(mid);
             let (first, second) = std::thread::scope(|scope| {
-                let h = scope.spawn(|| assemble_run(&ctx, e2, r2, mid, c2, m2, g2, a2));
-                let first = assemble_run(&ctx, e1, r1, 0, c1, m1, g1, a1);
+                let h = scope.spawn(|| assemble_run(&ctx, e2, r2, mid, c2, m2, g2, a2, (f2, s2)));
+                let first = assemble_run(&ctx, e1, r1, 0, c1, m1, g1, a1, (f1, s1));
                 (first, h.join().expect("assembly thread"))
             });
             energy = first.energy + second.energy;
@@ -616,7 +633,8 @@ impl Solver {
             }
         } else {
             let (d, l) = (&mut self.krel.diag, &mut self.krel.link);
-            let run = assemble_run(&ctx, &self.elements[..open], &self.rest_local[..open], 0, d, l, &mut self.grad, &mut self.gabs);
+            let floors = (&mut self.floors.rows[..open], &mut self.floors.stamp[..open]);
+            let run = assemble_run(&ctx, &self.elements[..open], &self.rest_local[..open], 0, d, l, &mut self.grad, &mut self.gabs, floors);
             (energy, floor) = (run.energy, run.energy_floor);
         }
         if closed {
@@ -627,6 +645,10 @@ impl Solver {
             let ev = evaluate_local(self.model, e, q0, &lq);
             energy += ev.energy;
             floor += evaluation_floor(&lq, &ev);
+            if let Some(assembly) = ctx.assembly {
+                self.floors.rows[open] = floor_row(&lq, q, a, b, &ev);
+                self.floors.stamp[open] = assembly;
+            }
             for k in 0..3 {
                 let (ga, gb) = (ev.grad_at(k), ev.grad_at(3 + k));
                 self.grad[3 * a + k] += ga;
@@ -699,6 +721,7 @@ impl Solver {
         }
         // Within the tolerance or its floor's cheap part everywhere: done.
         if excess <= cheap_floor {
+            self.floors.demand /= 2;
             return Residual { potential, max_abs, converged: true, near: true, cheap: true, unloaded };
         }
         // Else the dofs past the cheap floor against the full one (which
@@ -706,6 +729,7 @@ impl Solver {
         let mut converged = true;
         let mut near = true;
         let mut last = (usize::MAX, [0.0; 3]);
+        let mut asked = 0;
         for i in 0..r.len() {
             let a = r[i].abs();
             let scale = self.gabs[i] + f[i].abs();
@@ -721,6 +745,7 @@ impl Solver {
             // (a vertex's floors together: its dofs come one after another)
             if last.0 != i / 3 {
                 last = (i / 3, self.round_off_floor_cached(i / 3, q));
+                asked += 1;
             }
             let floor = last.1[i % 3];
             if a > allowed + 8.0 * floor {
@@ -731,6 +756,7 @@ impl Solver {
                 }
             }
         }
+        self.floors.demand = asked.max(self.floors.demand / 2);
         Residual { potential, max_abs, converged, near, cheap: false, unloaded }
     }
 
@@ -2126,11 +2152,19 @@ const MAX_SADDLE_SPLITS: usize = 64;
 /// Curves with at least this many open elements are assembled on two threads.
 const PARALLEL_ELEMENTS: usize = 4096;
 
+/// The assembly writes the elements' round-off floor rows where the
+/// residuals ask for the floors of more than one vertex in this many
+/// (see [`FloorCache::demand`]).
+const FLOOR_ROWS_DEMAND: usize = 25;
+
 /// What an assembly run reads.
 struct RunContext<'a> {
     model: ModelKind,
     q: &'a [f64],
     hessian: bool,
+    /// The assembly's number, if it writes the elements' round-off floor
+    /// rows (see [`FloorCache`]).
+    assembly: Option<u64>,
 }
 
 /// What an assembly run adds to the vertex just past its slices.
@@ -2157,6 +2191,7 @@ fn assemble_run(
     link: &mut [nalgebra::Vector3<f64>],
     grad: &mut [f64],
     gabs: &mut [f64],
+    (rows, stamp): (&mut [[f64; 4]], &mut [u64]),
 ) -> RunPartial {
     let mut w = RunWriter {
         hessian: ctx.hessian,
@@ -2164,6 +2199,7 @@ fn assemble_run(
         link,
         grad,
         gabs,
+        floors: ctx.assembly.map(|assembly| FloorRows { assembly, rows, stamp }),
         carry: 0.0,
         carry_grad: [0.0; 3],
         carry_gabs: [0.0; 3],
@@ -2180,14 +2216,24 @@ fn assemble_run(
         let (es, q0s) = (&elements[la..la + 4], &rest_local[la..la + 4]);
         let lq = [local_q(&q0s[0], u, 0, 1), local_q(&q0s[1], u, 1, 2), local_q(&q0s[2], u, 2, 3), local_q(&q0s[3], u, 3, 4)];
         let core = [element::core_of(&lq[0]), element::core_of(&lq[1]), element::core_of(&lq[2]), element::core_of(&lq[3])];
-        let ev = element::evaluate_core4(nonlinear, [&es[0], &es[1], &es[2], &es[3]], &core).arrays();
+        let ev = element::evaluate_core4(nonlinear, [&es[0], &es[1], &es[2], &es[3]], &core);
+        if let Some(f) = &mut w.floors {
+            f.rows[la..la + 4].copy_from_slice(&floor_rows4(&lq, u, &ev.hess));
+            f.stamp[la..la + 4].fill(f.assembly);
+        }
+        let ev = ev.arrays();
         for (k, lq) in lq.iter().enumerate() {
             w.add(la + k, lq, &Lane(&ev, k));
         }
     }
     for la in lanes..elements.len() {
         let lq = local_q(&rest_local[la], ctx.q, first + la, first + la + 1);
-        w.add(la, &lq, &evaluate_local(ctx.model, &elements[la], &rest_local[la], &lq));
+        let ev = evaluate_local(ctx.model, &elements[la], &rest_local[la], &lq);
+        if let Some(f) = &mut w.floors {
+            f.rows[la] = floor_row(&lq, ctx.q, first + la, first + la + 1, &ev);
+            f.stamp[la] = f.assembly;
+        }
+        w.add(la, &lq, &ev);
     }
     // A vertex past the run's last element within its slices (the last
     // vertex of an open curve, or of a closed one before its closing
@@ -2220,10 +2266,19 @@ struct RunWriter<'s> {
     link: &'s mut [nalgebra::Vector3<f64>],
     grad: &'s mut [f64],
     gabs: &'s mut [f64],
+    floors: Option<FloorRows<'s>>,
     carry: f64,
     carry_grad: [f64; 3],
     carry_gabs: [f64; 3],
     out: RunPartial,
+}
+
+/// The run's slices of [`FloorCache`]'s rows and stamps, written by the
+/// assembly numbered `assembly`.
+struct FloorRows<'s> {
+    assembly: u64,
+    rows: &'s mut [[f64; 4]],
+    stamp: &'s mut [u64],
 }
 
 impl RunWriter<'_> {
@@ -2317,10 +2372,33 @@ fn evaluation_floor(lq: &[f64; 6], ev: &impl Evaluated) -> f64 {
 /// magnitudes a chord `c0 + (u_b - u_a)` rounds at: the dofs' own
 /// magnitudes as seen from either end, summed over both ends).
 #[inline(always)]
-fn floor_row(lq: &[f64; 6], u: &[f64], a: usize, b: usize, ev: &element::CoreEvaluation) -> [f64; 4] {
+fn floor_row(lq: &[f64; 6], u: &[f64], a: usize, b: usize, ev: &impl Evaluated) -> [f64; 4] {
     let m = [lq[2].abs(), lq[3].abs() + u[3 * a].abs() + u[3 * b].abs(), lq[4].abs() + u[3 * a + 1].abs() + u[3 * b + 1].abs(), lq[5].abs()];
-    let h = &ev.hess;
-    std::array::from_fn(|r| h[r][0].abs() * m[0] + h[r][1].abs() * m[1] + h[r][2].abs() * m[2] + h[r][3].abs() * m[3])
+    let h = |r: usize, c: usize| ev.hess(r, c).abs();
+    let row = |r: usize| h(r, 0) * m[0] + h(r, 1) * m[1] + h(r, 2) * m[2] + h(r, 3) * m[3];
+    [row(0), row(1), row(2), row(3)]
+}
+
+/// [`floor_row`] of four elements joining consecutive vertices, evaluated
+/// side by side: `u` holds their five vertices' displacements, `hess` their
+/// core Hessians (element `k`'s in lane `k`). The same operations in the
+/// same order, lane by lane: the same bits.
+#[inline(always)]
+fn floor_rows4(lq: &[[f64; 6]; 4], u: &[f64], hess: &[[f64x4; 4]; 4]) -> [[f64; 4]; 4] {
+    #[inline(always)]
+    fn lanes(m: impl Fn(usize) -> f64) -> f64x4 {
+        f64x4::from([m(0), m(1), m(2), m(3)])
+    }
+    let m = [
+        lanes(|k| lq[k][2].abs()),
+        lanes(|k| lq[k][3].abs() + u[3 * k].abs() + u[3 * k + 3].abs()),
+        lanes(|k| lq[k][4].abs() + u[3 * k + 1].abs() + u[3 * k + 4].abs()),
+        lanes(|k| lq[k][5].abs()),
+    ];
+    let row = |r: usize| (hess[r][0].abs() * m[0] + hess[r][1].abs() * m[1] + hess[r][2].abs() * m[2] + hess[r][3].abs() * m[3]).to_array();
+    let rows = [row(0), row(1), row(2), row(3)];
+    let element = |k: usize| [rows[0][k], rows[1][k], rows[2][k], rows[3][k]];
+    [element(0), element(1), element(2), element(3)]
 }
 
 /// Energy, gradient and core Hessian of the element joining `a` and `b` at
@@ -2622,6 +2700,37 @@ mod tests {
                         let (c, f) = (cached[k] - atol, fresh[k] - atol);
                         assert!(f > 0.0 && (c - f).abs() <= 1e-12 * f, "closed {closed}, vertex {v}, dof {k}: {cached:?} against {fresh:?}");
                     }
+                }
+            }
+        }
+    }
+
+    /// Where the residuals have asked for many vertices' floors, the
+    /// assembly writes every element's row: the same bits as the row made
+    /// from the element evaluated alone, on both threads' halves, the four
+    /// side by side and the remainder, and a closed curve's closing
+    /// element, for every model. Where few were asked, it writes none.
+    #[test]
+    fn floor_rows_written_by_the_assembly_are_those_made_alone() {
+        let mut rnd = noise(5);
+        let n = 2 * PARALLEL_ELEMENTS + 7;
+        for closed in [false, true] {
+            for model in [ModelKind::Nonlinear, ModelKind::Corotational, ModelKind::Linear] {
+                let points: Vec<Point> = (0..n).map(|k| Point::new(k as f64, 0.3 * rnd())).collect();
+                let curve = Curve::new(points, closed).unwrap();
+                let mut s = Solver::new(&curve, &Material::default(), model).unwrap();
+                let u: Vec<f64> = (0..3 * n).map(|_| 0.05 * rnd()).collect();
+                s.floors.demand = 0;
+                s.assemble(&u, true);
+                assert!(s.floors.stamp.iter().all(|&a| a != s.floors.assembly), "rows written unasked");
+                s.floors.demand = n / FLOOR_ROWS_DEMAND + 1;
+                s.assemble(&u, true);
+                for (e, (&(a, b), q0)) in s.pairs.iter().zip(&s.rest_local).enumerate() {
+                    assert_eq!(s.floors.stamp[e], s.floors.assembly, "closed {closed}, {model:?}: element {e} not written");
+                    let lq = local_q(q0, &u, a, b);
+                    let alone = floor_row(&lq, &u, a, b, &evaluate_local(model, &s.elements[e], q0, &lq));
+                    let written = s.floors.rows[e];
+                    assert!(alone.iter().zip(&written).all(|(x, y)| x.to_bits() == y.to_bits()), "closed {closed}, {model:?}, element {e}: {written:?} against {alone:?}");
                 }
             }
         }
