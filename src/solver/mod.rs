@@ -821,8 +821,9 @@ impl Solver {
     /// curve's residual asks for the floors of a few percent of its dofs
     /// (6% on the benchmark's 10,000-vertex ring), each vertex's two
     /// elements evaluated again per dof made that residual cost as much as
-    /// an assembly. (Rows written by every assembly would cost it 10%: they
-    /// pay only where a third of the elements are asked for.)
+    /// an assembly. (Rows written by every assembly would cost it a tenth:
+    /// the assembly writes them only where the residuals have been asking
+    /// for many, see [`FloorCache::demand`].)
     fn round_off_floor_cached(&mut self, v: usize, u: &[f64]) -> [f64; 3] {
         let mut acc = [0.0f64; 3];
         for e in self.elements_at(v) {
