@@ -760,6 +760,24 @@ impl Solver {
         Residual { potential, max_abs, converged, near, cheap: false, unloaded }
     }
 
+    /// That `res` and `r`, a residual kept from the line search, are what
+    /// [`Solver::residual`] makes at `q` (tests' builds check every reuse).
+    #[cfg(debug_assertions)]
+    fn check_known_residual(&mut self, res: &Residual, energy: f64, q: &[f64], f: &[f64], fixed: &[bool], r: &[f64]) {
+        let demand = self.floors.demand;
+        let mut again = vec![0.0; r.len()];
+        let fresh = self.residual(energy, q, f, fixed, &mut again);
+        self.floors.demand = demand;
+        let same = |a: f64, b: f64| a.to_bits() == b.to_bits();
+        assert!(
+            same_bits(&again, r)
+                && same(fresh.max_abs, res.max_abs)
+                && same(fresh.potential, res.potential)
+                && (fresh.converged, fresh.near, fresh.cheap, fresh.unloaded) == (res.converged, res.near, res.cheap, res.unloaded),
+            "the line search's residual is not the one at its point"
+        );
+    }
+
     /// Keeps `res`, just written into `buffers.r` at the latest assembly for
     /// the mask `fixed`, as [`Solver::residual_memo`] (if it had no loads).
     fn remember_residual(&mut self, res: &Residual, fixed: &[bool]) {
@@ -1556,6 +1574,8 @@ impl Solver {
         let mut done = 0;
         // Strain energy when the assembly (forces, tangent) is already at `q`.
         let mut assembled: Option<f64> = None;
+        // The residual at `q`, in `work`, when the line search made it there.
+        let mut known: Option<Residual> = None;
         let mut best = f64::INFINITY;
         let mut stalled = 0;
         // Whether the latest iterate could not be improved on (no step above
@@ -1573,7 +1593,15 @@ impl Solver {
             };
             // (the energy's rounding at `q`: the assembly just made or kept is there)
             let energy_floor = self.energy_floor;
-            let res = self.residual(energy, q, f, fixed, &mut r);
+            let res = match known.take() {
+                Some(res) => {
+                    r.copy_from_slice(work);
+                    #[cfg(debug_assertions)]
+                    self.check_known_residual(&res, energy, q, f, fixed, r);
+                    res
+                }
+                None => self.residual(energy, q, f, fixed, &mut r),
+            };
             self.remember_residual(&res, fixed);
             if !res.potential.is_finite() || res.max_abs.is_nan() {
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
@@ -1795,6 +1823,7 @@ impl Solver {
                     if rt.max_abs < (1.0 - 1e-4 * alpha) * res.max_abs {
                         accepted = true;
                         assembled = Some(e);
+                        known = Some(rt);
                         break;
                     }
                 }
