@@ -1140,6 +1140,9 @@ fn unresolvable_or_degenerate_states_are_refused_by_name() {
     let err = solver.solve(step(&turned(1e20), &c)).unwrap_err();
     assert!(matches!(&err, SolveError::Invalid(ModelError::Unresolvable { .. })), "{err:?}");
     assert!(err.to_string().contains("the state's rotation of vertex 1 is 1e20"), "{err}");
+    let moved = State::from_parts(&[Point::new(0.0, 0.0), Point::new(0.5, 0.0), Point::new(1.0, -1e300)], &[0.0; 3]).unwrap();
+    let err = solver.solve(step(&moved, &c)).unwrap_err();
+    assert!(err.to_string().contains("the state's y of vertex 2 is -1e300"), "{err}");
     // a million radians resolve to 1e-10: the rod relaxes to its straight rest
     let eq = solver.solve(step(&turned(1e6), &c)).expect("a large but resolved rotation solves");
     let k = (1e6 / TAU).round();

@@ -167,6 +167,26 @@ fn check_resolved(value: f64, dof: usize, shortest: f64, what: impl FnOnce() -> 
 /// Checks that every coordinate of `state` resolves a curve whose shortest
 /// segment is `shortest` (see [`RESOLUTION`]).
 pub fn check_state_resolution(state: &State, shortest: f64) -> Result<(), ModelError> {
+    // (the largest magnitudes first, in one pass, four vertices' maxima side
+    // by side: every solve checks its start; the dofs one by one only to
+    // name one past)
+    let (mut position, mut rotation) = ([0.0f64; 8], [0.0f64; 4]);
+    let quads = state.as_slice().chunks_exact(12);
+    for v in quads.remainder().chunks_exact(3) {
+        position[0] = position[0].max(v[0].abs()).max(v[1].abs());
+        rotation[0] = rotation[0].max(v[2].abs());
+    }
+    for q in quads {
+        for k in 0..4 {
+            position[2 * k] = position[2 * k].max(q[3 * k].abs());
+            position[2 * k + 1] = position[2 * k + 1].max(q[3 * k + 1].abs());
+            rotation[k] = rotation[k].max(q[3 * k + 2].abs());
+        }
+    }
+    let largest = |m: &[f64]| m.iter().fold(0.0f64, |a, &b| a.max(b));
+    if largest(&position) <= position_limit(shortest) && largest(&rotation) <= ROTATION_LIMIT {
+        return Ok(());
+    }
     for (i, &value) in state.as_slice().iter().enumerate() {
         check_resolved(value, i % 3, shortest, || format!("the state's {} of vertex {}", DOF_NAMES[i % 3], i / 3))?;
     }
