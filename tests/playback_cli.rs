@@ -165,6 +165,19 @@ fn timeout_stops_a_long_replay_at_a_named_key_and_writes_nothing() {
     assert_eq!(limited.stdout, plain.stdout);
     let bad = bin().args(["play", SCENE, KEYS, "--timeout", "0"]).output().unwrap();
     assert!(!bad.status.success() && String::from_utf8_lossy(&bad.stderr).contains("positive number of seconds"));
+    // The scene's own first solve is cut short too: the same rod's end
+    // prescribed 10% nearer its clamp (it buckles: some 860 Newton
+    // iterations, seconds), stopped before any key.
+    let pushed = tmp("rod20k-pushed.json");
+    let json = format!(
+        r#"{{"version": 1, "curve": {{"points": [{}], "closed": false}}, "constraints": [{{"vertex": 0, "fix": ["x", "y", "theta"]}}, {{"vertex": 19999, "position": [17999.1, 0]}}]}}"#,
+        points.join(", ")
+    );
+    std::fs::write(&pushed, json).unwrap();
+    let run = bin().arg("play").arg(&pushed).arg(&keys).args(["--timeout", "0.2", "--out"]).arg(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success() && err.contains("rod20k-pushed.json: the time limit of 0.2 s ran out during the scene's first solve"), "{err}");
+    assert!(!out.exists(), "nothing written");
 }
 
 #[test]

@@ -183,17 +183,29 @@ impl App {
     /// does not refuse the scene: the curve shows its starting state and the
     /// message says why.
     pub fn new(scene: Scene, path: Option<PathBuf>) -> Result<App, SceneError> {
+        Ok(Self::open(scene, path, None)?.expect("a first solve without a cancel flag is never cancelled"))
+    }
+
+    /// [`App::new`], the first solve cancelled when `cancel` is raised (by
+    /// another thread: a time limit, say): then `None`, no editor.
+    pub fn open(scene: Scene, path: Option<PathBuf>, cancel: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>) -> Result<Option<App>, SceneError> {
         let loaded = scene.build()?;
         let problem = loaded.problem;
         let mut solver = Solver::for_problem(&problem)?;
         let from_loads: &[Load] = if scene.state.is_some() { &problem.loads } else { &[] };
         let started = std::time::Instant::now();
+        let cancellable = cancel.is_some();
+        solver.set_cancel(cancel);
         let first = solver.solve(Step {
             from: &loaded.state,
             from_loads,
             constraints: &problem.constraints,
             loads: &problem.loads,
         });
+        solver.set_cancel(None);
+        if cancellable && matches!(first, Err(crate::solver::SolveError::Cancelled)) {
+            return Ok(None);
+        }
         let (state, report, message, last_solve) = match first {
             Ok(eq) => {
                 let info = SolveInfo { report: eq.report.clone(), elapsed: started.elapsed() };
@@ -247,7 +259,7 @@ impl App {
         };
         app.view = app.fitted_view();
         app.measure_rod();
-        Ok(app)
+        Ok(Some(app))
     }
 
     /// Feeds one terminal event through the keymap and the update. Only key

@@ -44,7 +44,8 @@ pub struct Args {
     #[arg(long)]
     pub screen: bool,
     /// Stop after this many seconds: the solve under way is cancelled and
-    /// play fails, naming the key it stopped at, with nothing written.
+    /// play fails, naming the key it stopped at (or the scene's first
+    /// solve), with nothing written.
     #[arg(long, value_name = "SECONDS", value_parser = parse_timeout)]
     pub timeout: Option<std::time::Duration>,
     /// Exit non-zero, after writing the outputs, if the editor showed an
@@ -121,6 +122,7 @@ pub fn run(args: &Args) -> CliResult {
     let out = playback::run_within(scene, text.as_str(), args.size, args.timeout).map_err(|e| match e {
         PlaybackError::Script(e) => fail(format!("{}: {e}", args.keys.display())),
         PlaybackError::Scene(e) => fail(format!("{}: {e}", args.scene.display())),
+        e @ PlaybackError::TimedOutOpening { .. } => fail(format!("{}: {e}", args.scene.display())),
         e => fail(format!("{}: {e}", args.keys.display())),
     })?;
     let json = out.final_scene.to_json();

@@ -77,6 +77,8 @@ pub enum PlaybackError {
     TooMuchOutput,
     #[error("the time limit of {seconds} s ran out at {at}{}: nothing after it was replayed", if *.cancelled { ", during its solve (cancelled)" } else { "" })]
     TimedOut { seconds: f64, at: Pos, cancelled: bool },
+    #[error("the time limit of {seconds} s ran out during the scene's first solve, as the editor opened it (cancelled): no key was replayed")]
+    TimedOutOpening { seconds: f64 },
     #[error("editor run loop: {0}")]
     Io(#[from] io::Error),
 }
@@ -223,6 +225,29 @@ pub fn run(scene: Scene, script: impl IntoScript, size: (u16, u16)) -> Result<Pl
     run_within(scene, script, size, None)
 }
 
+/// Opens the editor on `scene`, its first solve cancelled if `deadline`
+/// passes first (then `None`): a timer thread raises the solver's cancel
+/// flag, and is told to stop as soon as the solve ends.
+fn open_within(scene: Scene, deadline: Option<std::time::Instant>) -> Result<Option<App>, SceneError> {
+    let Some(deadline) = deadline else {
+        return App::open(scene, None, None);
+    };
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let (done, wait) = std::sync::mpsc::channel::<()>();
+    let raise = std::sync::Arc::clone(&flag);
+    let timer = std::thread::spawn(move || {
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        if let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = wait.recv_timeout(left) {
+            raise.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    });
+    let app = App::open(scene, None, Some(flag));
+    drop(done);
+    // (the timer returns as soon as `done` is dropped)
+    let _ = timer.join();
+    app
+}
+
 /// Whether the time limit's `deadline`, if any, has passed.
 fn passed(deadline: Option<std::time::Instant>) -> bool {
     deadline.is_some_and(|d| std::time::Instant::now() >= d)
@@ -230,9 +255,8 @@ fn passed(deadline: Option<std::time::Instant>) -> bool {
 
 /// [`run`] within a time limit: once `limit` has passed since the call, the
 /// solve under way is cancelled and the replay stops there with
-/// [`PlaybackError::TimedOut`]. (The scene's own first solve, when the
-/// editor opens it, cannot be cancelled: a limit that passes during it
-/// stops the replay after the first event.)
+/// [`PlaybackError::TimedOut`] ([`PlaybackError::TimedOutOpening`] if that
+/// is the scene's own first solve, as the editor opens it).
 pub fn run_within(scene: Scene, script: impl IntoScript, size: (u16, u16), limit: Option<std::time::Duration>) -> Result<Playback, PlaybackError> {
     let deadline = limit.and_then(|l| std::time::Instant::now().checked_add(l));
     let script = script.into_script()?;
@@ -240,7 +264,9 @@ pub fn run_within(scene: Scene, script: impl IntoScript, size: (u16, u16), limit
     if !(1..=MAX_SIZE).contains(&w) || !(1..=MAX_SIZE).contains(&h) {
         return Err(PlaybackError::Size(w, h));
     }
-    let mut app = App::new(scene, None)?;
+    let Some(mut app) = open_within(scene, deadline)? else {
+        return Err(PlaybackError::TimedOutOpening { seconds: limit.map_or(0.0, |l| l.as_secs_f64()) });
+    };
     let mut terminal = Terminal::new(TestBackend::new(w, h)).map_err(io::Error::other)?;
     let shared = Rc::new(RefCell::new(Shared::default()));
     let cancel = Rc::new(std::cell::Cell::new(false));
