@@ -112,6 +112,23 @@ fn snapshots_are_taken_in_order_with_their_names() {
     assert_eq!(out.final_screen, out.frames[2].1, "nothing happens after the last snapshot");
 }
 
+/// A watched replay is told of each event once, in order, before the
+/// editor handles it, with how many there are and where each is; snapshots
+/// are not events. The outputs are those of an unwatched replay.
+#[test]
+fn a_watched_replay_is_told_of_each_event_in_order() {
+    let script = "@snapshot start\nk 2j\n@snapshot a\n  l\n@mouse down 40 12";
+    let mut seen = Vec::new();
+    let out = playback::run_watched(scene(), script, (80, 24), None, &mut |p| seen.push(p)).unwrap();
+    let at = |line, column| Pos { line, column };
+    let expected = [(1, at(2, 1)), (2, at(2, 3)), (3, at(2, 4)), (4, at(4, 3)), (5, at(5, 1))];
+    let got: Vec<(usize, Pos)> = seen.iter().map(|p| (p.event, p.at)).collect();
+    assert_eq!(got, expected, "2j is two keys, the mouse press one event");
+    assert!(seen.iter().all(|p| p.events == 5), "{seen:?}");
+    let plain = playback::run(scene(), script, (80, 24)).unwrap();
+    assert_eq!((&plain.frames, state_json(&plain)), (&out.frames, state_json(&out)));
+}
+
 #[test]
 fn playback_is_deterministic() {
     let script = "5l 3k <Tab> p 2j r m @snapshot a\n s b 10h @mouse down 40 12\n@mouse drag 45 8\n@mouse up 45 8\n@snapshot b";

@@ -153,13 +153,21 @@ fn timeout_stops_a_long_replay_at_a_named_key_and_writes_nothing() {
     let points: Vec<String> = (0..20_000).map(|i| format!("[{i}, 0]")).collect();
     let json = format!(r#"{{"version": 1, "curve": {{"points": [{}], "closed": false}}, "constraints": [{{"vertex": 0, "fix": ["x", "y", "theta"]}}]}}"#, points.join(", "));
     std::fs::write(&scene, json).unwrap();
-    std::fs::write(&keys, vec!["k"; 100].join(" ")).unwrap();
+    std::fs::write(&keys, vec!["k"; 300].join(" ")).unwrap();
     let _ = std::fs::remove_file(&out);
-    let run = bin().arg("play").arg(&scene).arg(&keys).args(["--timeout", "0.2", "--out"]).arg(&out).output().unwrap();
+    let run = bin().arg("play").arg(&scene).arg(&keys).args(["--timeout", "0.5", "--out"]).arg(&out).output().unwrap();
     let err = String::from_utf8_lossy(&run.stderr);
-    assert!(!run.status.success(), "100 drags of 20,000 vertices in 0.2 s?");
-    assert!(err.contains("the time limit of 0.2 s ran out at line 1, column "), "{err}");
+    assert!(!run.status.success(), "300 drags of 20,000 vertices in 0.5 s?");
+    assert!(err.contains("the time limit of 0.5 s ran out at line 1, column "), "{err}");
+    assert!(!err.contains("play: key"), "no progress shown unasked off a terminal: {err}");
     assert!(!out.exists(), "nothing written");
+    // --progress off a terminal: a line a second from half a second on,
+    // naming the key replayed
+    let run = bin().arg("play").arg(&scene).arg(&keys).args(["--timeout", "1.2", "--progress", "--out"]).arg(&out).output().unwrap();
+    let err = String::from_utf8_lossy(&run.stderr);
+    let lines: Vec<&str> = err.lines().filter(|l| l.starts_with("play: ")).collect();
+    assert!(!run.status.success() && !lines.is_empty() && lines.len() <= 2, "{err}");
+    assert!(lines.iter().all(|l| l.starts_with("play: key ") && l.contains(" of 300 (line 1, column ") && l.ends_with(" s")), "{err}");
     let plain = ok(bin().args(["play", SCENE, KEYS]).output().unwrap());
     let limited = ok(bin().args(["play", SCENE, KEYS, "--timeout", "600"]).output().unwrap());
     assert_eq!(limited.stdout, plain.stdout);
@@ -174,9 +182,10 @@ fn timeout_stops_a_long_replay_at_a_named_key_and_writes_nothing() {
         points.join(", ")
     );
     std::fs::write(&pushed, json).unwrap();
-    let run = bin().arg("play").arg(&pushed).arg(&keys).args(["--timeout", "0.2", "--out"]).arg(&out).output().unwrap();
+    let run = bin().arg("play").arg(&pushed).arg(&keys).args(["--timeout", "0.8", "--progress", "--out"]).arg(&out).output().unwrap();
     let err = String::from_utf8_lossy(&run.stderr);
-    assert!(!run.status.success() && err.contains("rod20k-pushed.json: the time limit of 0.2 s ran out during the scene's first solve"), "{err}");
+    assert!(!run.status.success() && err.contains("rod20k-pushed.json: the time limit of 0.8 s ran out during the scene's first solve"), "{err}");
+    assert!(err.starts_with("play: opening the scene (its first solve), 0."), "{err}");
     assert!(!out.exists(), "nothing written");
 }
 

@@ -1,5 +1,5 @@
 //! `flexcurve play SCENE.json KEYS [--size 80x24] [--out RESULT.json]
-//! [--svg OUT.svg] [--screen] [--timeout SECONDS]`: replays a key script on a scene, headless,
+//! [--svg OUT.svg] [--screen] [--timeout SECONDS] [--strict] [--progress]`: replays a key script on a scene, headless,
 //! through the editor's own run loop (see [`crate::playback`]).
 //!
 //! Outputs: the final scene (the core's result format, with `state` and
@@ -53,6 +53,64 @@ pub struct Args {
     /// listed with the position of its key.
     #[arg(long)]
     pub strict: bool,
+    /// Show where the replay is on standard error (the key being replayed,
+    /// of how many, and the time so far) once it has run half a second: a
+    /// line rewritten in place on a terminal, which is the default there;
+    /// elsewhere, with this flag, a line a second.
+    #[arg(long)]
+    pub progress: bool,
+}
+
+/// The progress display (`--progress`): a thread that shows the latest
+/// [`playback::Progress`] on standard error, from half a second on, every
+/// tenth of a second in place on a terminal, else a line a second.
+struct Ticker {
+    latest: std::sync::Arc<std::sync::Mutex<Option<playback::Progress>>>,
+    stop: std::sync::mpsc::Sender<()>,
+    thread: std::thread::JoinHandle<()>,
+}
+
+impl Ticker {
+    const FROM: std::time::Duration = std::time::Duration::from_millis(500);
+
+    fn start(terminal: bool) -> Ticker {
+        use std::io::Write;
+        let latest = std::sync::Arc::new(std::sync::Mutex::new(None::<playback::Progress>));
+        let (stop, stopped) = std::sync::mpsc::channel::<()>();
+        let seen = std::sync::Arc::clone(&latest);
+        let every = std::time::Duration::from_millis(if terminal { 100 } else { 1000 });
+        let thread = std::thread::spawn(move || {
+            let started = std::time::Instant::now();
+            let mut shown = false;
+            while let Err(std::sync::mpsc::RecvTimeoutError::Timeout) = stopped.recv_timeout(if shown { every } else { Self::FROM }) {
+                let at = *seen.lock().unwrap_or_else(|e| e.into_inner());
+                let time = started.elapsed().as_secs_f64();
+                let what = match at {
+                    None => "opening the scene (its first solve)".to_string(),
+                    Some(p) => format!("key {} of {} ({})", p.event, p.events, p.at),
+                };
+                let mut err = std::io::stderr().lock();
+                // (a failed write to standard error is nothing to stop for)
+                let _ = if terminal { write!(err, "\rplay: {what}, {time:.1} s\x1b[K") } else { writeln!(err, "play: {what}, {time:.1} s") };
+                let _ = err.flush();
+                shown = true;
+            }
+            if shown && terminal {
+                let _ = write!(std::io::stderr(), "\r\x1b[K");
+            }
+        });
+        Ticker { latest, stop, thread }
+    }
+
+    fn show(&self, p: playback::Progress) {
+        *self.latest.lock().unwrap_or_else(|e| e.into_inner()) = Some(p);
+    }
+
+    /// Stops the display, the line cleared off a terminal.
+    fn stop(self) {
+        drop(self.stop);
+        let _ = self.thread.join();
+    }
 }
 
 /// Reads `COLSxROWS` (`80x24`).
@@ -119,7 +177,16 @@ pub fn run(args: &Args) -> CliResult {
         super::open_scene(&args.scene)?.0
     };
     let text = read_script(&args.keys)?;
-    let out = playback::run_within(scene, text.as_str(), args.size, args.timeout).map_err(|e| match e {
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let ticker = (args.progress || terminal).then(|| Ticker::start(terminal));
+    let replay = match &ticker {
+        Some(t) => playback::run_watched(scene, text.as_str(), args.size, args.timeout, &mut |p| t.show(p)),
+        None => playback::run_within(scene, text.as_str(), args.size, args.timeout),
+    };
+    if let Some(t) = ticker {
+        t.stop();
+    }
+    let out = replay.map_err(|e| match e {
         PlaybackError::Script(e) => fail(format!("{}: {e}", args.keys.display())),
         PlaybackError::Scene(e) => fail(format!("{}: {e}", args.scene.display())),
         e @ PlaybackError::TimedOutOpening { .. } => fail(format!("{}: {e}", args.scene.display())),

@@ -157,6 +157,9 @@ struct Shared {
 struct ScriptSource<'a> {
     script: &'a Script,
     next: usize,
+    /// Told of each event as it is handed out, and how many there are.
+    progress: &'a mut dyn FnMut(Progress),
+    events: (usize, usize),
     /// The position of the last event handed out.
     last: Pos,
     shared: Rc<RefCell<Shared>>,
@@ -193,6 +196,8 @@ impl EventSource for ScriptSource<'_> {
                 Step::Event(e) => {
                     self.last = pos;
                     self.shared.borrow_mut().at = Some(pos);
+                    self.events.0 += 1;
+                    (self.progress)(Progress { event: self.events.0, events: self.events.1, at: pos });
                     if let Some(Step::Cancel) = self.script.steps().get(self.next) {
                         self.cancel.set(true);
                         self.cancel_at = self.script.position(self.next);
@@ -253,11 +258,32 @@ fn passed(deadline: Option<std::time::Instant>) -> bool {
     deadline.is_some_and(|d| std::time::Instant::now() >= d)
 }
 
+/// Where a replay is: the event about to be handled (1-based), of how many
+/// the script has, and where it is in the script.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Progress {
+    pub event: usize,
+    pub events: usize,
+    pub at: Pos,
+}
+
 /// [`run`] within a time limit: once `limit` has passed since the call, the
 /// solve under way is cancelled and the replay stops there with
 /// [`PlaybackError::TimedOut`] ([`PlaybackError::TimedOutOpening`] if that
 /// is the scene's own first solve, as the editor opens it).
 pub fn run_within(scene: Scene, script: impl IntoScript, size: (u16, u16), limit: Option<std::time::Duration>) -> Result<Playback, PlaybackError> {
+    run_watched(scene, script, size, limit, &mut |_| {})
+}
+
+/// [`run_within`], `progress` told of each event as the replay comes to it
+/// (before the editor handles it), for a progress display.
+pub fn run_watched(
+    scene: Scene,
+    script: impl IntoScript,
+    size: (u16, u16),
+    limit: Option<std::time::Duration>,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Playback, PlaybackError> {
     let deadline = limit.and_then(|l| std::time::Instant::now().checked_add(l));
     let script = script.into_script()?;
     let (w, h) = size;
@@ -283,9 +309,12 @@ pub fn run_within(scene: Scene, script: impl IntoScript, size: (u16, u16), limit
             }
         });
     }
+    let events = script.steps().iter().filter(|s| matches!(s, Step::Event(_))).count();
     let mut source = ScriptSource {
         script: &script,
         next: 0,
+        progress,
+        events: (0, events),
         last: Pos::default(),
         shared: Rc::clone(&shared),
         cancel,
