@@ -1143,6 +1143,18 @@ fn unresolvable_or_degenerate_states_are_refused_by_name() {
     let moved = State::from_parts(&[Point::new(0.0, 0.0), Point::new(0.5, 0.0), Point::new(1.0, -1e300)], &[0.0; 3]).unwrap();
     let err = solver.solve(step(&moved, &c)).unwrap_err();
     assert!(err.to_string().contains("the state's y of vertex 2 is -1e300"), "{err}");
+    // (on longer curves the check reads four vertices at a time: each dof
+    // of each of those is seen)
+    let long = straight(9, 0.5);
+    let mut long_solver = Solver::new(&long, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let mut held = Constraints::new();
+    clamp(&mut held, &long, 0);
+    for (v, dof, name) in [(1, 0, "x"), (2, 1, "y"), (3, 2, "rotation"), (6, 0, "x"), (7, 2, "rotation")] {
+        let mut q = State::rest(&long).as_slice().to_vec();
+        q[3 * v + dof] = 1e200;
+        let err = long_solver.solve(step(&State::from_vec(q).unwrap(), &held)).unwrap_err();
+        assert!(err.to_string().contains(&format!("the state's {name} of vertex {v} is 1e200")), "{err}");
+    }
     // a million radians resolve to 1e-10: the rod relaxes to its straight rest
     let eq = solver.solve(step(&turned(1e6), &c)).expect("a large but resolved rotation solves");
     let k = (1e6 / TAU).round();

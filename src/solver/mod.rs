@@ -330,7 +330,7 @@ struct FloorCache {
     stamp: Vec<u64>,
     /// How many vertices' floors the residuals ask for: the latest
     /// residual's count, or half the one before if that was larger. Past
-    /// [`FLOOR_ROWS_DEMAND`] of the vertices, the assembly writes every
+    /// one vertex in [`FLOOR_ROWS_DEMAND`], the assembly writes every
     /// element's row with its evaluation (see [`Solver::assemble`]).
     demand: usize,
 }
@@ -602,7 +602,8 @@ impl Solver {
         // step on, the residual after the predictor is within the tolerance
         // but not its cheap floor, and asks for the floors of up to 90% of
         // the vertices, each element evaluated again: a third of an
-        // assembly's time on average, where writing the rows costs a tenth.
+        // assembly's time on average, where writing the rows costs 5-12% of
+        // one (measured apart, interleaved runs).
         let rows = self.floors.demand * FLOOR_ROWS_DEMAND > self.n;
         let ctx = RunContext { model: self.model, q, hessian, assembly: rows.then_some(self.floors.assembly) };
         let (mut energy, mut floor);
@@ -839,7 +840,7 @@ impl Solver {
     /// curve's residual asks for the floors of a few percent of its dofs
     /// (6% on the benchmark's 10,000-vertex ring), each vertex's two
     /// elements evaluated again per dof made that residual cost as much as
-    /// an assembly. (Rows written by every assembly would cost it a tenth:
+    /// an assembly. (Rows written by every assembly would cost it 5-12%:
     /// the assembly writes them only where the residuals have been asking
     /// for many, see [`FloorCache::demand`].)
     fn round_off_floor_cached(&mut self, v: usize, u: &[f64]) -> [f64; 3] {
@@ -2737,14 +2738,13 @@ mod tests {
 
     /// Where the residuals have asked for many vertices' floors, the
     /// assembly writes every element's row: the same bits as the row made
-    /// from the element evaluated alone, on both threads' halves, the four
+    /// from the element evaluated alone, on both threads' halves or one, the four
     /// side by side and the remainder, and a closed curve's closing
     /// element, for every model. Where few were asked, it writes none.
     #[test]
     fn floor_rows_written_by_the_assembly_are_those_made_alone() {
         let mut rnd = noise(5);
-        let n = 2 * PARALLEL_ELEMENTS + 7;
-        for closed in [false, true] {
+        for (n, closed) in [(2 * PARALLEL_ELEMENTS + 7, false), (2 * PARALLEL_ELEMENTS + 7, true), (37, false), (38, true)] {
             for model in [ModelKind::Nonlinear, ModelKind::Corotational, ModelKind::Linear] {
                 let points: Vec<Point> = (0..n).map(|k| Point::new(k as f64, 0.3 * rnd())).collect();
                 let curve = Curve::new(points, closed).unwrap();
@@ -2760,7 +2760,7 @@ mod tests {
                     let lq = local_q(q0, &u, a, b);
                     let alone = floor_row(&lq, &u, a, b, &evaluate_local(model, &s.elements[e], q0, &lq));
                     let written = s.floors.rows[e];
-                    assert!(alone.iter().zip(&written).all(|(x, y)| x.to_bits() == y.to_bits()), "closed {closed}, {model:?}, element {e}: {written:?} against {alone:?}");
+                    assert!(alone.iter().zip(&written).all(|(x, y)| x.to_bits() == y.to_bits()), "{n} vertices, closed {closed}, {model:?}, element {e}: {written:?} against {alone:?}");
                 }
             }
         }
