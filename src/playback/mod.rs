@@ -453,6 +453,8 @@ mod tests {
         let mut source = ScriptSource {
             script: &script,
             next: 0,
+            progress: &mut |_| {},
+            events: (0, 1),
             last: Pos::default(),
             shared: Rc::clone(&shared),
             cancel: Rc::default(),
