@@ -215,6 +215,26 @@ fn a_long_column_pushed_along_its_axis_buckles_into_the_elastica() {
     assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "a stable equilibrium");
 }
 
+/// The same push on 30,000 vertices, in one step: the same elastica. Its
+/// sub-steps used to be given up at a millionth of the motion, just before
+/// one small enough to leave the straight shape (the strain at which a rod
+/// first buckles falls with the square of its length): NotConverged.
+#[test]
+fn a_rod_of_30000_vertices_pushed_in_one_step_buckles_into_the_elastica() {
+    let n = 30_000;
+    let (curve, cons) = pinned_column(n, 0.9);
+    let len = (n - 1) as f64;
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let rest = State::rest(&curve);
+    let eq = solver.solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &[] }).expect("the push converges");
+    let sway = (0..n).map(|v| eq.state.point(v).y.abs()).fold(0.0, f64::max) / len;
+    let reference = clamped_pinned_elastica_sway(0.9);
+    eprintln!("sway / L: {sway} (elastica {reference}); {:?}", eq.report);
+    assert!((sway - reference).abs() < 5e-5, "sway / L {sway} against the elastica's {reference}");
+    assert!((solver.rod_length(&eq.state) / len - 1.0).abs() < 1e-4, "the length is kept");
+    assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "a stable equilibrium");
+}
+
 /// Largest deflection over the length of the clamped-pinned inextensible
 /// elastica whose ends are `ratio` of its length apart (unit length and EI).
 fn clamped_pinned_elastica_sway(ratio: f64) -> f64 {

@@ -1173,8 +1173,9 @@ impl Solver {
         // (splits at saddles are bounded per stage, so that a path that kept
         // meeting them costs at most this many sub-steps more than before)
         let mut splits_left = MAX_SADDLE_SPLITS;
+        let dt_min = smallest_substep(self.n);
         while t < 1.0 {
-            if report.substeps >= self.options.max_substeps || dt < 1e-6 {
+            if report.substeps >= self.options.max_substeps || dt < dt_min {
                 return Err(match last_error {
                     Some(e @ SolveError::NotConverged { residual, .. }) if residual.is_finite() => e,
                     Some(e @ SolveError::Singular { .. }) => e,
@@ -2175,6 +2176,24 @@ pub const SPLIT_SADDLES_FROM: usize = 8;
 /// 16-30%, median 1.0); on 500-5,000 vertices the medians were 0.36-0.94
 /// times (the worst 1.68, pinned-pinned; clamped ones down to 0.18).
 const SPLIT_SADDLES_VERTICES: usize = 500;
+
+/// The smallest sub-step (a fraction of the prescribed motion) tried on a
+/// curve of `n` vertices before the motion is given up: 1e-6 up to 1,000
+/// vertices, then less with the square of the count, as the strain at
+/// which a straight rod first buckles (`pi^2 EI / (EA L^2)`). A straight rod
+/// pushed toward its clamp in one step meets saddles: past the saddle
+/// splits (down to [`SPLIT_SADDLES_ABOVE`]) its sub-steps are halved until
+/// one leaves the straight shape, which takes a sub-step of few buckling
+/// strains. At 30,000 vertices pushed 10% none did above 1e-6 (each failed
+/// in 6-25 iterations), and the solve failed; the next halving, 9.5e-7, left
+/// in 49 iterations (1,200 in all, the same shape as 10,000 and 20,000
+/// vertices reach). 50,000 vertices converge too (1,722). A motion that
+/// converged before is solved exactly as before: this only lets halving go
+/// on where it used to give up.
+fn smallest_substep(n: usize) -> f64 {
+    let short = 1000.0 / n.max(1) as f64;
+    1e-6 * (short * short).min(1.0)
+}
 
 /// Sub-steps one stage of a prescribed motion splits at saddles at most
 /// (from the largest sub-step down to [`SPLIT_SADDLES_ABOVE`] takes 14).
