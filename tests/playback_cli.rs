@@ -182,10 +182,12 @@ fn timeout_stops_a_long_replay_at_a_named_key_and_writes_nothing() {
         points.join(", ")
     );
     std::fs::write(&pushed, json).unwrap();
-    let run = bin().arg("play").arg(&pushed).arg(&keys).args(["--timeout", "0.8", "--progress", "--out"]).arg(&out).output().unwrap();
+    // (some 8 s of solve: the limit leaves the progress line a second and a
+    // half to come, however loaded the machine)
+    let run = bin().arg("play").arg(&pushed).arg(&keys).args(["--timeout", "2", "--progress", "--out"]).arg(&out).output().unwrap();
     let err = String::from_utf8_lossy(&run.stderr);
-    assert!(!run.status.success() && err.contains("rod20k-pushed.json: the time limit of 0.8 s ran out during the scene's first solve"), "{err}");
-    assert!(err.starts_with("play: opening the scene (its first solve), 0."), "{err}");
+    assert!(!run.status.success() && err.contains("rod20k-pushed.json: the time limit of 2 s ran out during the scene's first solve"), "{err}");
+    assert!(err.starts_with("play: opening the scene (its first solve), "), "{err}");
     assert!(!out.exists(), "nothing written");
 }
 

@@ -1,5 +1,5 @@
 //! `flexcurve play SCENE.json KEYS [--size 80x24] [--out RESULT.json]
-//! [--svg OUT.svg] [--screen] [--timeout SECONDS] [--strict] [--progress]`: replays a key script on a scene, headless,
+//! [--svg OUT.svg] [--screen] [--timeout SECONDS] [--strict] [--progress | --no-progress]`: replays a key script on a scene, headless,
 //! through the editor's own run loop (see [`crate::playback`]).
 //!
 //! Outputs: the final scene (the core's result format, with `state` and
@@ -56,14 +56,18 @@ pub struct Args {
     /// Show where the replay is on standard error (the key being replayed,
     /// of how many, and the time so far) once it has run half a second: a
     /// line rewritten in place on a terminal, which is the default there;
-    /// elsewhere, with this flag, a line a second.
-    #[arg(long)]
+    /// elsewhere (or where TERM is dumb), with this flag, a line a second.
+    #[arg(long, conflicts_with = "no_progress")]
     pub progress: bool,
+    /// Show no progress, even on a terminal.
+    #[arg(long)]
+    pub no_progress: bool,
 }
 
 /// The progress display (`--progress`): a thread that shows the latest
 /// [`playback::Progress`] on standard error, from half a second on, every
-/// tenth of a second in place on a terminal, else a line a second.
+/// tenth of a second in place (on a terminal: one line, cut to its width),
+/// else a line a second.
 struct Ticker {
     latest: std::sync::Arc<std::sync::Mutex<Option<playback::Progress>>>,
     stop: std::sync::mpsc::Sender<()>,
@@ -73,12 +77,12 @@ struct Ticker {
 impl Ticker {
     const FROM: std::time::Duration = std::time::Duration::from_millis(500);
 
-    fn start(terminal: bool) -> Ticker {
+    fn start(in_place: bool) -> Ticker {
         use std::io::Write;
         let latest = std::sync::Arc::new(std::sync::Mutex::new(None::<playback::Progress>));
         let (stop, stopped) = std::sync::mpsc::channel::<()>();
         let seen = std::sync::Arc::clone(&latest);
-        let every = std::time::Duration::from_millis(if terminal { 100 } else { 1000 });
+        let every = std::time::Duration::from_millis(if in_place { 100 } else { 1000 });
         let thread = std::thread::spawn(move || {
             let started = std::time::Instant::now();
             let mut shown = false;
@@ -89,13 +93,22 @@ impl Ticker {
                     None => "opening the scene (its first solve)".to_string(),
                     Some(p) => format!("key {} of {} ({})", p.event, p.events, p.at),
                 };
+                let line = format!("play: {what}, {time:.1} s");
                 let mut err = std::io::stderr().lock();
-                // (a failed write to standard error is nothing to stop for)
-                let _ = if terminal { write!(err, "\rplay: {what}, {time:.1} s\x1b[K") } else { writeln!(err, "play: {what}, {time:.1} s") };
+                // (a failed write to standard error is nothing to stop for;
+                // a line wider than the terminal would wrap, and the next
+                // one start on the row below)
+                let _ = if in_place {
+                    let width = crossterm::terminal::size().map_or(80, |(w, _)| usize::from(w)).max(2);
+                    let line: String = line.chars().take(width - 1).collect();
+                    write!(err, "\r{line}\x1b[K")
+                } else {
+                    writeln!(err, "{line}")
+                };
                 let _ = err.flush();
                 shown = true;
             }
-            if shown && terminal {
+            if shown && in_place {
                 let _ = write!(std::io::stderr(), "\r\x1b[K");
             }
         });
@@ -178,7 +191,9 @@ pub fn run(args: &Args) -> CliResult {
     };
     let text = read_script(&args.keys)?;
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
-    let ticker = (args.progress || terminal).then(|| Ticker::start(terminal));
+    // (a dumb terminal gets lines: it would show the line's control codes)
+    let in_place = terminal && std::env::var_os("TERM").is_none_or(|t| t != "dumb");
+    let ticker = ((args.progress || terminal) && !args.no_progress).then(|| Ticker::start(in_place));
     let replay = match &ticker {
         Some(t) => playback::run_watched(scene, text.as_str(), args.size, args.timeout, &mut |p| t.show(p)),
         None => playback::run_within(scene, text.as_str(), args.size, args.timeout),
