@@ -210,6 +210,9 @@ pub struct Solver {
     /// `(0, 0, theta_a, chord_x, chord_y, theta_b)`.
     rest_local: Vec<[f64; 6]>,
     rest_length: f64,
+    /// `EI / (EA L^2)`, `L` the rest length: how slender the rod is (see
+    /// [`smallest_substep`]).
+    slender: f64,
     /// The shortest rest segment: what positions must resolve.
     shortest: f64,
     mean_segment: f64,
@@ -395,6 +398,7 @@ impl Solver {
             mean_segment: rest_length / elements.len() as f64,
             shortest: elements.iter().map(|e| e.l0).fold(f64::INFINITY, f64::min),
             rest_length,
+            slender: material.i / (material.a * rest_length * rest_length),
             force_scale,
             elements,
             pairs,
@@ -1173,7 +1177,7 @@ impl Solver {
         // (splits at saddles are bounded per stage, so that a path that kept
         // meeting them costs at most this many sub-steps more than before)
         let mut splits_left = MAX_SADDLE_SPLITS;
-        let dt_min = smallest_substep(self.n);
+        let dt_min = smallest_substep(self.slender);
         while t < 1.0 {
             if report.substeps >= self.options.max_substeps || dt < dt_min {
                 return Err(match last_error {
@@ -2177,22 +2181,27 @@ pub const SPLIT_SADDLES_FROM: usize = 8;
 /// times (the worst 1.68, pinned-pinned; clamped ones down to 0.18).
 const SPLIT_SADDLES_VERTICES: usize = 500;
 
-/// The smallest sub-step (a fraction of the prescribed motion) tried on a
-/// curve of `n` vertices before the motion is given up: 1e-6 up to 1,000
-/// vertices, then less with the square of the count, as the strain at
-/// which a straight rod first buckles (`pi^2 EI / (EA L^2)`). A straight rod
-/// pushed toward its clamp in one step meets saddles: past the saddle
-/// splits (down to [`SPLIT_SADDLES_ABOVE`]) its sub-steps are halved until
-/// one leaves the straight shape, which takes a sub-step of few buckling
-/// strains. At 30,000 vertices pushed 10% none did above 1e-6 (each failed
-/// in 6-25 iterations), and the solve failed; the next halving, 9.5e-7, left
-/// in 49 iterations (1,200 in all, the same shape as 10,000 and 20,000
-/// vertices reach). 50,000 vertices converge too (1,722). A motion that
-/// converged before is solved exactly as before: this only lets halving go
-/// on where it used to give up.
-fn smallest_substep(n: usize) -> f64 {
-    let short = 1000.0 / n.max(1) as f64;
-    1e-6 * (short * short).min(1.0)
+/// The smallest sub-step (a fraction of the prescribed motion) tried before
+/// the motion is given up, on a curve whose `EI / (EA L^2)` is `slender`:
+/// 1e-6 down to the benchmark's rod of 1,000 unit segments with the default
+/// material (`EI / EA` = 1/3), then less in proportion, as the strain at
+/// which a straight rod first buckles (`c^2 EI / (EA L^2)`, `c` from its
+/// ends: pi pinned-pinned, 4.49 clamped-pinned), and never below 1e-12.
+/// A straight rod pushed toward its clamp in one step meets saddles: past
+/// the saddle splits (down to [`SPLIT_SADDLES_ABOVE`]) its sub-steps are
+/// halved until one leaves the straight shape. At 30,000 unit segments
+/// pushed 10% (a buckling strain of 7.5e-9) none did above 1e-6, each
+/// failing in 6-25 iterations, and the solve failed; the next halving,
+/// 9.5e-7 (a strain of 13 buckling strains), left in 49 iterations (1,200
+/// in all, the same shape as 10,000 and 20,000 vertices reach), and 50,000
+/// converge too (1,722). The floor there, 1.1e-9, is the old ratio at 1,000
+/// vertices carried over, not a measured need. A motion that converged
+/// before is solved exactly as before: this only lets halving go on where
+/// it used to give up (each attempt within the Newton budget, the sub-steps
+/// within `max_substeps`; Esc or play's `--timeout` cancel).
+fn smallest_substep(slender: f64) -> f64 {
+    let reference = 1.0 / 3.0 / (999.0f64 * 999.0);
+    (1e-6 * (slender / reference).min(1.0)).max(1e-12)
 }
 
 /// Sub-steps one stage of a prescribed motion splits at saddles at most
@@ -2783,6 +2792,29 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The smallest sub-step falls with the rod's first buckling strain,
+    /// `EI / (EA L^2)`: from the benchmark's 1,000 unit segments on, the
+    /// same for a longer rod, the same length in longer segments, or a
+    /// softer material; 1e-6 for shorter or stiffer rods, 1e-12 at least.
+    #[test]
+    fn the_smallest_substep_follows_the_buckling_strain() {
+        let rod = |n: usize, seg: f64, mat: Material| {
+            let curve = Curve::new((0..n).map(|k| Point::new(seg * k as f64, 0.0)).collect(), false).unwrap();
+            smallest_substep(Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap().slender)
+        };
+        let d = Material::default();
+        assert_eq!(rod(100, 1.0, d), 1e-6);
+        assert_eq!(rod(1000, 1.0, d), 1e-6);
+        assert_eq!(rod(1000, 1.0, Material { i: 2.0, ..d }), 1e-6);
+        let ratio = (999.0f64 / 29_999.0).powi(2);
+        let long = rod(30_000, 1.0, d);
+        assert!((long / (1e-6 * ratio) - 1.0).abs() < 1e-9, "{long}");
+        for same in [rod(1000, 29_999.0 / 999.0, d), rod(1000, 1.0, Material { i: ratio, ..d })] {
+            assert!((same / long - 1.0).abs() < 1e-9, "{same} against {long}");
+        }
+        assert_eq!(rod(1000, 1e9, d), 1e-12);
     }
 
     #[test]
