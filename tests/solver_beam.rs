@@ -199,20 +199,9 @@ fn prescribed_end_rotation_bends_into_an_arc() {
 /// 164 negative eigenvalues) was accepted: it shortened like a spring.
 #[test]
 fn a_long_column_pushed_along_its_axis_buckles_into_the_elastica() {
-    let n = 1000;
-    let (curve, cons) = pinned_column(n, 0.9);
-    let len = (n - 1) as f64;
-    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
-    let rest = State::rest(&curve);
-    let eq = solver.solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &[] }).expect("the push converges");
-    assert!(eq.report.converged);
-    let sway = (0..n).map(|v| eq.state.point(v).y.abs()).fold(0.0, f64::max) / len;
     let reference = clamped_pinned_elastica_sway(0.9);
-    eprintln!("sway / L: {sway} (elastica {reference}); {:?}", eq.report);
     assert!((reference - 0.1895).abs() < 1e-3, "the reference is the first mode: {reference}");
-    assert!((sway - reference).abs() < 5e-5, "sway / L {sway} against the elastica's {reference}");
-    assert!((solver.rod_length(&eq.state) / len - 1.0).abs() < 1e-4, "the length is kept");
-    assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "a stable equilibrium");
+    column_pushed_in_one_step_is_the_elastica(1000, reference);
 }
 
 /// The same push on 30,000 vertices, in one step: the same elastica. Its
@@ -221,18 +210,24 @@ fn a_long_column_pushed_along_its_axis_buckles_into_the_elastica() {
 /// first buckles falls with the square of its length): NotConverged.
 #[test]
 fn a_rod_of_30000_vertices_pushed_in_one_step_buckles_into_the_elastica() {
-    let n = 30_000;
+    column_pushed_in_one_step_is_the_elastica(30_000, clamped_pinned_elastica_sway(0.9));
+}
+
+/// Pushes a clamped-pinned column of `n` unit segments to 0.9 of its length
+/// in one step and checks the elastica's sway `reference` (over the
+/// length), the length kept, and a stable equilibrium.
+fn column_pushed_in_one_step_is_the_elastica(n: usize, reference: f64) {
     let (curve, cons) = pinned_column(n, 0.9);
     let len = (n - 1) as f64;
     let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
     let rest = State::rest(&curve);
     let eq = solver.solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &[] }).expect("the push converges");
+    assert!(eq.report.converged);
     let sway = (0..n).map(|v| eq.state.point(v).y.abs()).fold(0.0, f64::max) / len;
-    let reference = clamped_pinned_elastica_sway(0.9);
-    eprintln!("sway / L: {sway} (elastica {reference}); {:?}", eq.report);
-    assert!((sway - reference).abs() < 5e-5, "sway / L {sway} against the elastica's {reference}");
-    assert!((solver.rod_length(&eq.state) / len - 1.0).abs() < 1e-4, "the length is kept");
-    assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "a stable equilibrium");
+    eprintln!("{n} vertices: sway / L {sway} (elastica {reference}); {:?}", eq.report);
+    assert!((sway - reference).abs() < 5e-5, "{n} vertices: sway / L {sway} against the elastica's {reference}");
+    assert!((solver.rod_length(&eq.state) / len - 1.0).abs() < 1e-4, "{n} vertices: the length is kept");
+    assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "{n} vertices: a stable equilibrium");
 }
 
 /// Largest deflection over the length of the clamped-pinned inextensible
