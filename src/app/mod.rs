@@ -194,7 +194,6 @@ impl App {
         let mut solver = Solver::for_problem(&problem)?;
         let from_loads: &[Load] = if scene.state.is_some() { &problem.loads } else { &[] };
         let started = std::time::Instant::now();
-        let cancellable = cancel.is_some();
         solver.set_cancel(cancel);
         let first = solver.solve(Step {
             from: &loaded.state,
@@ -203,7 +202,8 @@ impl App {
             loads: &problem.loads,
         });
         solver.set_cancel(None);
-        if cancellable && matches!(first, Err(crate::solver::SolveError::Cancelled)) {
+        // (only a raised flag cancels a solve)
+        if matches!(first, Err(crate::solver::SolveError::Cancelled)) {
             return Ok(None);
         }
         let (state, report, message, last_solve) = match first {

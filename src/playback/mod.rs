@@ -285,13 +285,14 @@ pub fn run_watched(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Playback, PlaybackError> {
     let deadline = limit.and_then(|l| std::time::Instant::now().checked_add(l));
+    let seconds = limit.map_or(0.0, |l| l.as_secs_f64());
     let script = script.into_script()?;
     let (w, h) = size;
     if !(1..=MAX_SIZE).contains(&w) || !(1..=MAX_SIZE).contains(&h) {
         return Err(PlaybackError::Size(w, h));
     }
     let Some(mut app) = open_within(scene, deadline)? else {
-        return Err(PlaybackError::TimedOutOpening { seconds: limit.map_or(0.0, |l| l.as_secs_f64()) });
+        return Err(PlaybackError::TimedOutOpening { seconds });
     };
     let mut terminal = Terminal::new(TestBackend::new(w, h)).map_err(io::Error::other)?;
     let shared = Rc::new(RefCell::new(Shared::default()));
@@ -340,7 +341,6 @@ pub fn run_watched(
     };
     app::run(&mut terminal, &mut app, &mut source, &mut observer)?;
     if source.timed_out || source.deadline_hit.get() {
-        let seconds = limit.map_or(0.0, |l| l.as_secs_f64());
         return Err(PlaybackError::TimedOut { seconds, at: source.last, cancelled: source.deadline_hit.get() });
     }
     let quit = app.should_quit();
