@@ -201,7 +201,7 @@ fn prescribed_end_rotation_bends_into_an_arc() {
 fn a_long_column_pushed_along_its_axis_buckles_into_the_elastica() {
     let reference = clamped_pinned_elastica_sway(0.9);
     assert!((reference - 0.1895).abs() < 1e-3, "the reference is the first mode: {reference}");
-    column_pushed_in_one_step_is_the_elastica(1000, reference);
+    column_pushed_in_one_step_is_the_elastica(1000, &Material::default(), reference);
 }
 
 /// The same push on 30,000 vertices, in one step: the same elastica. Its
@@ -210,16 +210,31 @@ fn a_long_column_pushed_along_its_axis_buckles_into_the_elastica() {
 /// first buckles falls with the square of its length): NotConverged.
 #[test]
 fn a_rod_of_30000_vertices_pushed_in_one_step_buckles_into_the_elastica() {
-    column_pushed_in_one_step_is_the_elastica(30_000, clamped_pinned_elastica_sway(0.9));
+    column_pushed_in_one_step_is_the_elastica(30_000, &Material::default(), clamped_pinned_elastica_sway(0.9));
+}
+
+/// The same push on 10,000 vertices a hundred times softer in bending (I =
+/// 0.01; the buckled rod's axial force is 20.2 EI / L^2 = 2e-9). Newton
+/// makes slow progress down its very flat energy, and the stagnation rule
+/// (no halving of the residual in three iterations, within 64 round-off
+/// floors) used to stop it short: "converged" at a residual of 7.8e-11, the
+/// sway 5e-4 of itself off the elastica's. Iterations that still lower the
+/// energy by more than its rounding are progress now: it ends at a
+/// residual of 6e-12, 4e-5 off. (100,000 unit segments of the default
+/// material, pushed alike, ended 1.7% off; now 0.35%.)
+#[test]
+fn a_soft_rod_pushed_in_one_step_is_not_stopped_short_of_the_elastica() {
+    let soft = Material { i: 0.01, ..Material::default() };
+    column_pushed_in_one_step_is_the_elastica(10_000, &soft, clamped_pinned_elastica_sway(0.9));
 }
 
 /// Pushes a clamped-pinned column of `n` unit segments to 0.9 of its length
 /// in one step and checks the elastica's sway `reference` (over the
 /// length), the length kept, and a stable equilibrium.
-fn column_pushed_in_one_step_is_the_elastica(n: usize, reference: f64) {
+fn column_pushed_in_one_step_is_the_elastica(n: usize, material: &Material, reference: f64) {
     let (curve, cons) = pinned_column(n, 0.9);
     let len = (n - 1) as f64;
-    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let mut solver = Solver::new(&curve, material, ModelKind::Nonlinear).unwrap();
     let rest = State::rest(&curve);
     let eq = solver.solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &[] }).expect("the push converges");
     assert!(eq.report.converged);

@@ -1583,6 +1583,7 @@ impl Solver {
         // The residual at `q`, in `work`, when the line search made it there.
         let mut known: Option<Residual> = None;
         let mut best = f64::INFINITY;
+        let mut lowest = f64::INFINITY;
         let mut stalled = 0;
         // Whether the latest iterate could not be improved on (no step above
         // the unknowns' resolution, or no step length that goes down) while
@@ -1613,9 +1614,19 @@ impl Solver {
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
             }
             // Stagnation at the round-off floor: no halving of the residual in
-            // three iterations while it is within the loose tolerance.
+            // three iterations while it is within the loose tolerance, nor a
+            // fall of the potential past its rounding (and a 1e-12 of itself).
+            // (Measured: a rod of 10,000 vertices with I = 0.01 pushed to 0.9
+            // of its length in one step went down a very flat energy for
+            // dozens of iterations without halving its residual, and was taken
+            // as at rest 5e-4 short of the elastica's sway; 100,000 unit
+            // segments, 1.7% short.)
+            let progress = res.potential < lowest - (16.0 * energy_floor).max(1e-12 * res.potential.abs());
+            lowest = lowest.min(res.potential);
             if res.max_abs < 0.5 * best {
                 best = res.max_abs;
+                stalled = 0;
+            } else if progress {
                 stalled = 0;
             } else {
                 stalled += 1;
