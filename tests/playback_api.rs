@@ -113,18 +113,21 @@ fn snapshots_are_taken_in_order_with_their_names() {
 }
 
 /// A watched replay is told of each event once, in order, before the
-/// editor handles it, with how many there are and where each is; snapshots
-/// are not events. The outputs are those of an unwatched replay.
+/// editor handles it, with how many there are, where each is and what kind
+/// of event it is; snapshots are not events. The outputs are those of an
+/// unwatched replay.
 #[test]
 fn a_watched_replay_is_told_of_each_event_in_order() {
-    let script = "@snapshot start\nk 2j\n@snapshot a\n  l\n@mouse down 40 12";
+    let script = "@snapshot start\nk 2j\n@snapshot a\n  l\n@mouse down 40 12\n@resize 70 20";
     let mut seen = Vec::new();
     let out = playback::run_watched(scene(), script, (80, 24), None, &mut |p| seen.push(p)).unwrap();
     let at = |line, column| Pos { line, column };
-    let expected = [(1, at(2, 1)), (2, at(2, 3)), (3, at(2, 4)), (4, at(4, 3)), (5, at(5, 1))];
+    let expected = [(1, at(2, 1)), (2, at(2, 3)), (3, at(2, 4)), (4, at(4, 3)), (5, at(5, 1)), (6, at(6, 1))];
     let got: Vec<(usize, Pos)> = seen.iter().map(|p| (p.event, p.at)).collect();
     assert_eq!(got, expected, "2j is two keys, the mouse press one event");
-    assert!(seen.iter().all(|p| p.events == 5), "{seen:?}");
+    assert!(seen.iter().all(|p| p.events == 6), "{seen:?}");
+    let kinds: Vec<&str> = seen.iter().map(|p| p.kind.name()).collect();
+    assert_eq!(kinds, ["key", "key", "key", "key", "mouse event", "resize"]);
     let plain = playback::run(scene(), script, (80, 24)).unwrap();
     assert_eq!((&plain.frames, state_json(&plain)), (&out.frames, state_json(&out)));
 }

@@ -91,7 +91,7 @@ impl Ticker {
                 let time = started.elapsed().as_secs_f64();
                 let what = match at {
                     None => "opening the scene (its first solve)".to_string(),
-                    Some(p) => format!("key {} of {} ({})", p.event, p.events, p.at),
+                    Some(p) => format!("{} {} of {} ({})", p.kind.name(), p.event, p.events, p.at),
                 };
                 let line = format!("play: {what}, {time:.1} s");
                 let mut err = std::io::stderr().lock();

@@ -197,7 +197,7 @@ impl EventSource for ScriptSource<'_> {
                     self.last = pos;
                     self.shared.borrow_mut().at = Some(pos);
                     self.events.0 += 1;
-                    (self.progress)(Progress { event: self.events.0, events: self.events.1, at: pos });
+                    (self.progress)(Progress { event: self.events.0, events: self.events.1, at: pos, kind: EventKind::of(e) });
                     if let Some(Step::Cancel) = self.script.steps().get(self.next) {
                         self.cancel.set(true);
                         self.cancel_at = self.script.position(self.next);
@@ -259,12 +259,44 @@ fn passed(deadline: Option<std::time::Instant>) -> bool {
 }
 
 /// Where a replay is: the event about to be handled (1-based), of how many
-/// the script has, and where it is in the script.
+/// the script has, where it is in the script and what kind of event it is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Progress {
     pub event: usize,
     pub events: usize,
     pub at: Pos,
+    pub kind: EventKind,
+}
+
+/// What a script's event is, as a progress display names it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EventKind {
+    Key,
+    Mouse,
+    Resize,
+    /// Paste and focus events.
+    Other,
+}
+
+impl EventKind {
+    pub fn of(event: &Event) -> EventKind {
+        match event {
+            Event::Key(_) => EventKind::Key,
+            Event::Mouse(_) => EventKind::Mouse,
+            Event::Resize(..) => EventKind::Resize,
+            _ => EventKind::Other,
+        }
+    }
+
+    /// "key", "mouse event", "resize" or "event".
+    pub fn name(self) -> &'static str {
+        match self {
+            EventKind::Key => "key",
+            EventKind::Mouse => "mouse event",
+            EventKind::Resize => "resize",
+            EventKind::Other => "event",
+        }
+    }
 }
 
 /// [`run`] within a time limit: once `limit` has passed since the call, the
