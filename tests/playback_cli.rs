@@ -144,6 +144,53 @@ fn svg_dash_goes_to_standard_output_and_two_outputs_there_are_refused() {
     assert!(!dir.join("-").exists(), "no file named -");
 }
 
+/// One file named as two outputs (once through another spelling), or the
+/// key script named as an output, is refused before any work: one write
+/// would undo the other, or the script be lost. Nothing is written.
+#[test]
+fn an_output_named_twice_or_over_the_script_is_refused() {
+    let dir = tmp("same-dir");
+    std::fs::create_dir_all(&dir).unwrap();
+    let keys = dir.join("k.keys");
+    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join(KEYS), &keys).unwrap();
+    let script = std::fs::read(&keys).unwrap();
+    let scene = Path::new(env!("CARGO_MANIFEST_DIR")).join(SCENE);
+    let run = |extra: &[&str]| bin().current_dir(&dir).arg("play").arg(&scene).arg("k.keys").args(extra).output().unwrap();
+    for (extra, says) in [
+        (&["--out", "o.json", "--svg", "o.json"][..], "--out and --svg both write to o.json: give them different files"),
+        (&["--out", "o.json", "--svg", "./o.json"][..], "--out and --svg both write to o.json"),
+        (&["--out", "k.keys"][..], "--out k.keys is the key script being replayed"),
+        (&["--svg", "./k.keys"][..], "--svg ./k.keys is the key script being replayed"),
+    ] {
+        let out = run(extra);
+        assert!(!out.status.success(), "{extra:?}");
+        assert!(String::from_utf8_lossy(&out.stderr).contains(says), "{extra:?}: {}", String::from_utf8_lossy(&out.stderr));
+        assert!(!dir.join("o.json").exists(), "{extra:?}: nothing written");
+        assert_eq!(std::fs::read(&keys).unwrap(), script, "{extra:?}: the script is kept");
+    }
+    ok(run(&["--out", "o.json", "--svg", "o.svg"]));
+    assert!(dir.join("o.json").is_file() && dir.join("o.svg").is_file());
+}
+
+/// `flexcurve SCENE --record SCENE` would replace the scene with the
+/// recording as the editor starts: it is refused, before the terminal is
+/// touched, and the scene is kept.
+#[test]
+fn recording_over_the_scene_being_edited_is_refused() {
+    let dir = tmp("record-dir");
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = dir.join("s.json");
+    std::fs::copy(Path::new(env!("CARGO_MANIFEST_DIR")).join(SCENE), &scene).unwrap();
+    let before = std::fs::read(&scene).unwrap();
+    for record in ["s.json", "./s.json"] {
+        let out = bin().current_dir(&dir).args(["s.json", "--record", record]).stdin(Stdio::null()).output().unwrap();
+        assert!(!out.status.success(), "{record}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(&format!("--record: {record} is the scene being edited")), "{record}: {err}");
+        assert_eq!(std::fs::read(&scene).unwrap(), before, "{record}: the scene is kept");
+    }
+}
+
 /// `--timeout` stops a replay that runs too long: the solve under way is
 /// cancelled, play fails naming the key, and writes nothing; within the
 /// limit the outputs are those without it.

@@ -46,6 +46,13 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> CliResult {
+    // (the recording would overwrite the scene as the editor starts)
+    if let (Some(keys), Some(scene)) = (&args.record, &args.scene)
+        && super::same_file(keys, scene)
+    {
+        let why = format!("{} is the scene being edited: give the recording a file of its own (FILE.keys)", keys.display());
+        return Err(super::fail(format!("--record: {why}")));
+    }
     // A scene file that does not exist yet is a new one, as in a text
     // editor: the built-in scene, which `:w` writes there.
     let new_file = match &args.scene {

@@ -182,8 +182,29 @@ fn one_standard_output(args: &Args) -> CliResult {
     }
 }
 
+/// Refuses an output file named twice, or the key script as an output:
+/// one write would undo the other, or the script be lost.
+fn distinct_outputs(args: &Args) -> CliResult {
+    let files = |p: &Option<PathBuf>| p.clone().filter(|p| p != Path::new("-"));
+    if let (Some(out), Some(svg)) = (files(&args.out), files(&args.svg))
+        && super::same_file(&out, &svg)
+    {
+        return Err(fail(format!("--out and --svg both write to {}: give them different files", out.display())));
+    }
+    for (name, p) in [("--out", files(&args.out)), ("--svg", files(&args.svg))] {
+        if let Some(p) = p
+            && args.keys != Path::new("-")
+            && super::same_file(&p, &args.keys)
+        {
+            return Err(fail(format!("{name} {} is the key script being replayed: write the output to another file", p.display())));
+        }
+    }
+    Ok(())
+}
+
 pub fn run(args: &Args) -> CliResult {
     one_standard_output(args)?;
+    distinct_outputs(args)?;
     let scene = if args.scene == Path::new(BUILTIN) {
         app::default_scene()
     } else {
