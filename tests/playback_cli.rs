@@ -274,4 +274,23 @@ fn strict_play_fails_on_the_errors_the_editor_showed() {
     assert!(err.contains("2 error(s)") && err.contains("line 2, column 6: unknown command") && err.contains("frob") && err.contains("line 4, column 1: no file name"), "{err}");
     let lib = flexcurve::playback::run(flexcurve::app::default_scene(), "l :frob<CR> 2l", (80, 24)).unwrap();
     assert_eq!(lib.errors.len(), 1, "{:?}", lib.errors);
+    assert_eq!(lib.opening_error, None);
+}
+
+/// An error the editor shows as it opens the scene (here a background
+/// image that cannot be read) counts for `--strict` too, named by the
+/// scene; without `--strict` the replay succeeds as before.
+#[test]
+fn strict_play_fails_on_an_error_shown_as_the_scene_opened() {
+    let scene = tmp("no-image.json");
+    std::fs::write(&scene, r#"{"version": 1, "curve": {"points": [[0, 0], [1, 0], [2, 0]], "closed": false}, "image": {"path": "missing.png", "width": 1}}"#).unwrap();
+    let keys = tmp("no-image.keys");
+    std::fs::write(&keys, "l\n").unwrap();
+    let run = |extra: &[&str]| bin().arg("play").arg(&scene).arg(&keys).args(["--screen"]).args(extra).output().unwrap();
+    let lenient = ok(run(&[]));
+    let strict = run(&["--strict"]);
+    let err = String::from_utf8_lossy(&strict.stderr);
+    assert!(!strict.status.success(), "{err}");
+    assert!(err.contains("1 error(s)") && err.contains("no-image.json: as the editor opened it: ") && err.contains("missing.png"), "{err}");
+    assert_eq!(strict.stdout, lenient.stdout, "the outputs are written either way");
 }

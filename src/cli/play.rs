@@ -246,9 +246,10 @@ pub fn run(args: &Args) -> CliResult {
     if args.screen {
         stdout(&out.final_screen)?;
     }
-    if args.strict && !out.errors.is_empty() {
+    if args.strict && (!out.errors.is_empty() || out.opening_error.is_some()) {
         let keys = args.keys.display();
-        let list: Vec<String> = out.errors.iter().map(|(at, text)| format!("{keys}: {at}: {text}")).collect();
+        let opening = out.opening_error.iter().map(|text| format!("{}: as the editor opened it: {text}", args.scene.display()));
+        let list: Vec<String> = opening.chain(out.errors.iter().map(|(at, text)| format!("{keys}: {at}: {text}"))).collect();
         return Err(fail(format!("--strict: the editor showed {} error(s):\n{}", list.len(), list.join("\n"))));
     }
     Ok(())

@@ -58,6 +58,9 @@ pub struct Playback {
     /// that led to it (an error message left showing by later keys counts
     /// once; the same error made again by another key counts again).
     pub errors: Vec<(Pos, String)>,
+    /// The error the editor showed as it opened the scene, before any key
+    /// (a background image that cannot be read, a failed first solve).
+    pub opening_error: Option<String>,
 }
 
 /// Why a playback could not run.
@@ -326,6 +329,7 @@ pub fn run_watched(
     let Some(mut app) = open_within(scene, deadline)? else {
         return Err(PlaybackError::TimedOutOpening { seconds });
     };
+    let opening_error = app.message().filter(|m| m.error).map(|m| m.text.clone());
     let mut terminal = Terminal::new(TestBackend::new(w, h)).map_err(io::Error::other)?;
     let shared = Rc::new(RefCell::new(Shared::default()));
     let cancel = Rc::new(std::cell::Cell::new(false));
@@ -387,7 +391,7 @@ pub fn run_watched(
     if let Some(at) = shared.unused_cancel.or(source.cancel.get().then_some(source.cancel_at)) {
         return Err(PlaybackError::NothingToCancel { at });
     }
-    Ok(Playback { frames: shared.frames, final_scene: app.result_scene(), final_screen: shared.screen, quit, errors: shared.errors })
+    Ok(Playback { frames: shared.frames, final_scene: app.result_scene(), final_screen: shared.screen, quit, errors: shared.errors, opening_error })
 }
 
 /// Rounds every float in a JSON value to `decimals` decimal places (and
