@@ -173,6 +173,26 @@ fn rest_ghost_and_command_line() {
     insta::assert_snapshot!(screen(&mut default_app(), 80, 24, keys("3Kv:w")));
 }
 
+/// A command line wider than the screen keeps to its row and shows its
+/// end, where typing goes, behind a `…` (it used to wrap at the space and
+/// lose its tail, cursor and all).
+#[test]
+fn a_long_command_line_scrolls_to_its_end() {
+    let long = ":w /tmp/a_very_long_file_name_here_and_more_and_more.json";
+    let shown = screen(&mut default_app(), 30, 8, keys(long));
+    let last = shown.lines().last().unwrap();
+    let tail = last.strip_prefix('…').unwrap_or_else(|| panic!("{shown}"));
+    assert!(tail.chars().count() == 29 && format!("{long}█").ends_with(tail), "{shown}");
+    assert!(!shown.contains("/tmp/a_very"), "one row: {shown}");
+    let short = screen(&mut default_app(), 30, 8, keys(":w a.json"));
+    assert_eq!(short.lines().last().unwrap(), ":w a.json█");
+    // exactly the width fits whole; one column more is cut
+    let fits = screen(&mut default_app(), 30, 8, keys(":w 01234567890123456789012345"));
+    assert_eq!(fits.lines().last().unwrap(), ":w 01234567890123456789012345█");
+    let over = screen(&mut default_app(), 30, 8, keys(":w 012345678901234567890123456"));
+    assert_eq!(over.lines().last().unwrap(), "… 012345678901234567890123456█");
+}
+
 /// Counts what reaches the terminal: bytes, writes and flushes.
 #[derive(Clone, Default)]
 struct Meter(std::rc::Rc<std::cell::Cell<(usize, usize, usize)>>);

@@ -271,7 +271,9 @@ impl App {
     /// The bottom row: command line, question, message or hints.
     fn bottom_line(&self, width: usize) -> Line<'_> {
         if let Mode::CommandLine(s) = &self.mode {
-            return Line::from(format!(":{s}█"));
+            // (one row, scrolled so that its end, where typing goes, stays
+            // in sight: a long path used to wrap and lose its tail)
+            return Line::from(scrolled_to_end(&format!(":{s}█"), width));
         }
         if self.mode == Mode::ConfirmQuit {
             // (within the three rows a message may take)
@@ -479,7 +481,6 @@ fn help_top_at(blocks: &[Vec<String>], line: usize) -> HelpTop {
     HelpTop { entry, row: blocks.last().map_or(0, |b| b.len().saturating_sub(1)) }
 }
 
-/// A float rounded to `digits` decimals for display, without "-0".
 /// The first of `variants` (longest first) that fits in `width` columns,
 /// else the last.
 fn fit<const N: usize>(width: usize, variants: [String; N]) -> String {
@@ -492,6 +493,21 @@ fn fit<const N: usize>(width: usize, variants: [String; N]) -> String {
     String::new()
 }
 
+/// `text` if it fits in `width` columns, else as much of its end as fits
+/// behind a `…`.
+fn scrolled_to_end(text: &str, width: usize) -> String {
+    let columns = |t: &str| Span::raw(t).width();
+    if columns(text) <= width {
+        return text.to_string();
+    }
+    if width == 0 {
+        return String::new();
+    }
+    let tail = text.char_indices().map(|(i, _)| &text[i..]).find(|t| columns(t) < width).unwrap_or("");
+    format!("…{tail}")
+}
+
+/// A float rounded to `digits` decimals for display, without "-0".
 fn round(v: f64, digits: usize) -> String {
     let s = format!("{v:.digits$}");
     if s.starts_with('-') && s[1..].chars().all(|c| c == '0' || c == '.') { s[1..].to_string() } else { s }
