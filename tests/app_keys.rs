@@ -266,6 +266,38 @@ fn saving_keeps_state_and_constraints() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Undo and redo back to the state the file holds leave nothing unsaved,
+/// as in a text editor ("[+]" cleared, q quits without asking); any other
+/// state is unsaved, a new edit after an undo included.
+#[test]
+fn undoing_back_to_the_saved_state_leaves_nothing_unsaved() {
+    let mut a = default_app();
+    drive(&mut a, keys("k"));
+    assert!(a.is_dirty());
+    drive(&mut a, keys("u"));
+    assert!(!a.is_dirty(), "back to the scene as opened");
+    drive(&mut a, vec![code(KeyCode::Char('r'), KeyModifiers::CONTROL)]);
+    assert!(a.is_dirty(), "redone");
+    let dir = std::env::temp_dir().join(format!("flexcurve-app-keys-undo-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("saved.json");
+    drive(&mut a, keys(&format!("k:w {}\n", path.display())));
+    assert!(!a.is_dirty());
+    drive(&mut a, keys("uu"));
+    assert!(a.is_dirty(), "the opened scene is not what the file holds now");
+    drive(&mut a, vec![code(KeyCode::Char('r'), KeyModifiers::CONTROL)]);
+    assert!(a.is_dirty(), "one redo short");
+    drive(&mut a, vec![code(KeyCode::Char('r'), KeyModifiers::CONTROL)]);
+    assert!(!a.is_dirty(), "redone up to the saved state");
+    drive(&mut a, keys("kuj"));
+    assert!(a.is_dirty(), "a new edit after an undo: another state");
+    drive(&mut a, keys("u"));
+    assert!(!a.is_dirty());
+    drive(&mut a, keys("q"));
+    assert!(a.should_quit(), "q quits without asking");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn mouse_press_selects_and_drag_moves() {
     let mut a = default_app();

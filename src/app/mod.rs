@@ -80,6 +80,25 @@ pub(crate) struct Snapshot {
     pub selected: usize,
     /// What the edit after this snapshot was (for "undone: ...").
     pub label: String,
+    /// The state's [`Revision::current`].
+    pub revision: u64,
+}
+
+/// The edit the state is and the one the file holds (see [`App::is_dirty`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct Revision {
+    pub current: u64,
+    pub saved: u64,
+    /// The latest number handed out.
+    pub made: u64,
+}
+
+impl Revision {
+    /// The state becomes a new edit.
+    pub fn edit(&mut self) {
+        self.made += 1;
+        self.current = self.made;
+    }
 }
 
 /// A mouse drag in progress.
@@ -122,7 +141,11 @@ pub struct App {
     pub(crate) keys: keymap::Keymap,
     pub(crate) undo: Vec<Snapshot>,
     pub(crate) redo: Vec<Snapshot>,
-    pub(crate) dirty: bool,
+    /// Which edit the state is (a number each edit makes anew; undo and
+    /// redo bring an earlier one back), and which one the file holds: the
+    /// scene is unsaved where they differ, so undoing back to the saved
+    /// state clears "[+]", as in a text editor.
+    pub(crate) revision: Revision,
     pub(crate) message: Option<Message>,
     pub(crate) last_solve: Option<SolveInfo>,
     pub(crate) ghost: bool,
@@ -238,7 +261,7 @@ impl App {
             keys: keymap::Keymap::new(),
             undo: Vec::new(),
             redo: Vec::new(),
-            dirty: false,
+            revision: Revision::default(),
             message,
             last_solve,
             ghost: false,
@@ -282,7 +305,7 @@ impl App {
             // offers when nothing is unsaved)
             if let Event::Key(k) = event
                 && k.code == crossterm::event::KeyCode::Char('q')
-                && !self.dirty
+                && !self.is_dirty()
             {
                 self.quit = true;
             }
@@ -359,7 +382,7 @@ impl App {
 
     /// Whether there are edits not saved yet.
     pub fn is_dirty(&self) -> bool {
-        self.dirty
+        self.revision.current != self.revision.saved
     }
 
     /// Whether a "solving..." frame is being shown.
@@ -473,6 +496,7 @@ impl App {
             report: self.report.clone(),
             selected: self.selected,
             label: label.to_string(),
+            revision: self.revision.current,
         }
     }
 

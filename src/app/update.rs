@@ -180,7 +180,7 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
             app.save(None);
         }
         Action::Quit => {
-            if app.dirty {
+            if app.is_dirty() {
                 app.mode = Mode::ConfirmQuit;
             } else {
                 app.quit = true;
@@ -350,7 +350,7 @@ impl App {
                 self.measure_rod();
                 self.last_solve = Some(SolveInfo { report: eq.report.clone(), elapsed });
                 self.report = Some(eq.report);
-                self.dirty = true;
+                self.revision.edit();
                 true
             }
             Err(e) => {
@@ -388,7 +388,7 @@ impl App {
         self.selected = snap.selected.min(self.problem.curve.vertex_count() - 1);
         // The time shown was the last solve's, not this state's.
         self.last_solve = None;
-        self.dirty = true;
+        self.revision.current = snap.revision;
     }
 
     fn undo_once(&mut self) -> bool {
@@ -628,7 +628,7 @@ impl App {
             Ok(()) => {
                 self.info(format!("saved {}", path.display()));
                 self.path = Some(path);
-                self.dirty = false;
+                self.revision.saved = self.revision.current;
                 true
             }
             Err(e) => {

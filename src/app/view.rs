@@ -293,7 +293,7 @@ impl App {
             Some(p) => p.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default(),
             None => "[no file]".into(),
         };
-        let modified = if self.dirty { " [+]" } else { "" };
+        let modified = if self.is_dirty() { " [+]" } else { "" };
         let mut spans = Vec::new();
         if let Some(m) = &self.message {
             let (prefix, color) = if m.error { ("error: ", Color::Red) } else { ("", Color::Green) };
@@ -307,7 +307,7 @@ impl App {
                 [
                     format!("{file}{modified}  ? help  :w save  q quit"),
                     format!("{file}{modified}  ? help"),
-                    format!("{}? help", if self.dirty { "[+] " } else { "" }),
+                    format!("{}? help", if self.is_dirty() { "[+] " } else { "" }),
                 ],
             );
             spans.push(Span::raw(format!("{count}{hints}")));
@@ -519,7 +519,7 @@ impl Widget for &App {
         if self.too_small.get() {
             self.canvas_area.set(Rect::default());
             // (short enough for 4 rows of 20 columns)
-            let then = if self.dirty { "enlarge it (unsaved changes)" } else { "q quits" };
+            let then = if self.is_dirty() { "enlarge it (unsaved changes)" } else { "q quits" };
             let text = format!("terminal too small ({}x{}): needs {MIN_WIDTH}x{MIN_HEIGHT}; {then}", area.width, area.height);
             Paragraph::new(text).wrap(Wrap { trim: true }).render(area, buf);
             return;
