@@ -361,6 +361,19 @@ fn esc_typed_just_before_a_key_still_counts_as_both() {
     let mut a = default_app();
     drive(&mut a, vec![key('k'), code(KeyCode::Char('q'), KeyModifiers::ALT)]);
     assert_eq!(a.mode(), &Mode::ConfirmQuit);
+    // Esc then a digit: the Esc clears the message, the digit starts a count
+    // (it used to leave the message showing, over the count).
+    let mut b = default_app();
+    drive(&mut b, vec![key('z')]);
+    assert!(b.message().is_some_and(|m| m.error), "{:?}", b.message());
+    drive(&mut b, vec![code(KeyCode::Char('5'), KeyModifiers::ALT), key('l')]);
+    let mut c = default_app();
+    drive(&mut c, vec![key('z'), code(KeyCode::Esc, KeyModifiers::NONE), key('5'), key('l')]);
+    assert_eq!(b.state(), c.state(), "Alt+5 l moves as Esc 5 l");
+    assert_eq!(b.message(), c.message());
+    let mut d = default_app();
+    drive(&mut d, vec![key('z'), code(KeyCode::Char('0'), KeyModifiers::ALT)]);
+    assert_eq!(d.message(), None, "the error is cleared");
 }
 
 /// Moved off the canvas again and again, the vertex is followed at the same

@@ -64,6 +64,9 @@ pub enum Action {
     CommandBackspace,
     CommandExecute,
     Cancel,
+    /// The message cleared, nothing else (the Esc of an Esc and a digit
+    /// read as one Alt+digit: the digit starts a count). Bound to no key.
+    ClearMessage,
     ConfirmYes,
     ConfirmNo,
     Save,

@@ -82,9 +82,9 @@ impl Keymap {
                 self.count = None;
                 let Some(then) = self.map_event(mode, &Event::Key(plain)) else {
                     // A digit after Esc starts a count (a Cancel after it
-                    // would clear it); a key with no command, Alt or not,
-                    // is reported as one.
-                    return Vec::new();
+                    // would clear it), the Esc's message cleared; a key
+                    // with no command, Alt or not, is reported as one.
+                    return if self.count.is_some() { vec![(Action::ClearMessage, None)] } else { Vec::new() };
                 };
                 return vec![(Action::Cancel, None), then];
             }

@@ -169,6 +169,8 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
             app.mode = Mode::Normal;
             app.keys.count = None;
         }
+        // (the message is cleared above, as by every action)
+        Action::ClearMessage => {}
         Action::ConfirmYes => {
             app.mode = Mode::Normal;
             if app.save(None) {
