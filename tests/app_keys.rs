@@ -376,6 +376,18 @@ fn esc_typed_just_before_a_key_still_counts_as_both() {
     assert_eq!(d.message(), None, "the error is cleared");
 }
 
+/// C-c with no solve to cancel (or another key that quits elsewhere) says
+/// which key quits here; other keys with no command point to the help.
+#[test]
+fn keys_that_quit_other_programs_point_to_q() {
+    let mut a = default_app();
+    drive(&mut a, vec![code(KeyCode::Char('c'), KeyModifiers::CONTROL)]);
+    assert_eq!(a.message().map(|m| m.text.as_str()), Some("<C-c>: no command on this key (q quits, ? lists the keys)"));
+    assert!(!a.should_quit());
+    drive(&mut a, vec![key('z')]);
+    assert_eq!(a.message().map(|m| m.text.as_str()), Some("z: no command on this key (? lists them)"));
+}
+
 /// Moved off the canvas again and again, the vertex is followed at the same
 /// zoom: every step stays one cell long (a fit would zoom out each time and
 /// make each step longer than the last), and `f` still fits the curve.

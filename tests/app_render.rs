@@ -160,6 +160,12 @@ fn a_failed_solve_says_so() {
 fn a_too_small_terminal() {
     insta::assert_snapshot!("20x5", screen(&mut default_app(), 20, 5, keys("kkk")));
     insta::assert_snapshot!("1x1", screen(&mut default_app(), 1, 1, keys("kkk")));
+    // The longest text that fits: the size needed always shows (at 12x3 it
+    // was cut to "terminal too / small / (12x3):").
+    for (w, h) in [(12, 3), (10, 2), (29, 5), (40, 2)] {
+        let shown = screen(&mut default_app(), w, h, vec![]);
+        assert!(shown.contains("needs 30x6") || shown.replace('\n', " ").contains("needs 30x6"), "{w}x{h}: {shown}");
+    }
 }
 
 #[test]

@@ -318,7 +318,10 @@ impl App {
             if let Event::Key(k) = event
                 && let Some(name) = unbound_key_name(k)
             {
-                self.fail(format!("{name}: no command on this key (? lists them)"));
+                // (keys that quit other programs point to the one that quits here)
+                let quits = matches!(name.as_str(), "<C-c>" | "<C-d>" | "<C-q>" | "<C-x>" | "<C-z>");
+                let hint = if quits { "q quits, ? lists the keys" } else { "? lists them" };
+                self.fail(format!("{name}: no command on this key ({hint})"));
             }
         }
         for (action, count) in actions {

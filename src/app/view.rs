@@ -518,10 +518,21 @@ impl Widget for &App {
         self.too_small.set(area.width < MIN_WIDTH || area.height < MIN_HEIGHT);
         if self.too_small.get() {
             self.canvas_area.set(Rect::default());
-            // (short enough for 4 rows of 20 columns)
+            // (the longest that fits, wrapped: the size needed is kept)
             let then = if self.is_dirty() { "enlarge it (unsaved changes)" } else { "q quits" };
-            let text = format!("terminal too small ({}x{}): needs {MIN_WIDTH}x{MIN_HEIGHT}; {then}", area.width, area.height);
-            Paragraph::new(text).wrap(Wrap { trim: true }).render(area, buf);
+            let short = if self.is_dirty() { "unsaved" } else { "q quits" };
+            let variants = [
+                format!("terminal too small ({}x{}): needs {MIN_WIDTH}x{MIN_HEIGHT}; {then}", area.width, area.height),
+                format!("too small: needs {MIN_WIDTH}x{MIN_HEIGHT}; {short}"),
+                format!("needs {MIN_WIDTH}x{MIN_HEIGHT}; {short}"),
+                format!("needs {MIN_WIDTH}x{MIN_HEIGHT}"),
+                format!("{MIN_WIDTH}x{MIN_HEIGHT}"),
+            ];
+            let width = usize::from(area.width).max(1);
+            let rows = |t: &str| textwrap::wrap(t, textwrap::Options::new(width).word_splitter(textwrap::WordSplitter::NoHyphenation)).len();
+            let last = variants.len() - 1;
+            let text = variants.iter().position(|t| rows(t) <= usize::from(area.height)).map_or(&variants[last], |i| &variants[i]);
+            Paragraph::new(text.as_str()).wrap(Wrap { trim: true }).render(area, buf);
             return;
         }
         // A long message wraps onto up to three rows, taken from the canvas.
