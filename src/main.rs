@@ -29,7 +29,36 @@ enum Command {
     Bench(cli::bench::Args),
 }
 
+/// The subcommand a first argument that is neither one nor a file was
+/// likely meant to be (`slove`: `solve`). Without this, `flexcurve slove`
+/// opened the editor on a new scene file named `slove`, and `flexcurve
+/// slove a.json` said "the subcommand 'a.json' cannot be used with
+/// '[SCENE]'".
+fn mistyped_subcommand(first: &str) -> Option<String> {
+    use clap::CommandFactory;
+    let path = std::path::Path::new(first);
+    if first.starts_with('-') || path.extension().is_some() || first.contains(std::path::MAIN_SEPARATOR) || path.exists() {
+        return None;
+    }
+    let mut names: Vec<String> = Cli::command().get_subcommands().map(|c| c.get_name().to_string()).collect();
+    names.push("help".into());
+    if names.iter().any(|n| n == first) {
+        return None;
+    }
+    names.into_iter().map(|n| (strsim::levenshtein(&n, first), n)).filter(|(d, n)| *d <= 2 && *d < n.len()).min().map(|(_, n)| n)
+}
+
 fn main() -> std::process::ExitCode {
+    if let Some(first) = std::env::args_os().nth(1).and_then(|a| a.into_string().ok())
+        && let Some(meant) = mistyped_subcommand(&first)
+    {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "error: {first} is neither a subcommand nor a file: did you mean `flexcurve {meant}`? (a new scene: name it {first}.json, say)"
+        );
+        return std::process::ExitCode::from(2);
+    }
     let args = Cli::parse();
     let result = match &args.command {
         None => cli::edit::run(&args.edit),
