@@ -91,6 +91,28 @@ fn non_finite_numbers_are_refused_with_a_hint() {
     assert!(!e.to_string().contains("NaN"), "{e}");
 }
 
+/// A third number in a pair says what a pair is (serde_json says "trailing
+/// characters"), and Rust's names of number types are not shown ("expected
+/// usize"); text after the scene's object is still "trailing characters".
+#[test]
+fn a_third_number_in_a_pair_and_number_types_are_said_plainly() {
+    let text = "{ \"version\": 1, \"curve\": { \"points\": [[0, 0], [1, 0, 3]] } }";
+    check(text, &["a third number", "a pair, [x, y]"], "3]]");
+    let text = scene(r#"  "constraints": [ { "vertex": 1, "position": [1, 2, 3] } ]"#);
+    check(&text, &["a third number"], "3] }");
+    let text = scene(r#"  "constraints": [ { "vertex": 1.5, "fix": ["x"] } ]"#);
+    check(&text, &["expected a whole number", "whole numbers"], "1.5");
+    let text = "{ \"version\": \"1\", \"curve\": { \"points\": [[0, 0], [1, 0]] } }";
+    check(text, &["string \"1\", expected a whole number"], "\"1\"");
+    for text in [text.to_string(), scene(r#"  "constraints": [ { "vertex": 1.5, "fix": ["x"] } ]"#)] {
+        let msg = read_err(&text).to_string();
+        assert!(!msg.contains("usize") && !msg.contains("u32") && !msg.contains("f64"), "{msg}");
+    }
+    let text = "{ \"version\": 1, \"curve\": { \"points\": [[0, 0], [1, 0]] } } {}";
+    let msg = read_err(text).to_string();
+    assert!(msg.contains("trailing characters") && !msg.contains("third"), "{msg}");
+}
+
 /// An empty file, or one holding a JSON value other than an object, says
 /// what it holds and what a scene is, rather than serde_json's "EOF while
 /// parsing a value" at column 0 or "expected struct Scene".

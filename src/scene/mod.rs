@@ -461,7 +461,9 @@ fn syntax_error(e: serde_json::Error, text: &str) -> SceneError {
     }
     // The text from the error's position on (serde_json's column counts
     // bytes from 1 and stops on the offending character, or just past it).
-    let rest = text.lines().nth(e.line().saturating_sub(1)).map_or("", |l| l.get(e.column().saturating_sub(1)..).unwrap_or(""));
+    let line = text.lines().nth(e.line().saturating_sub(1)).unwrap_or("");
+    let at = e.column().saturating_sub(1);
+    let (before, rest) = (line.get(..at).unwrap_or(""), line.get(at..).unwrap_or(""));
     let not_a_number = ["nan", "infinity", "-infinity", "inf", "-inf", "-nan"]
         .iter()
         .any(|w| rest.get(..w.len()).is_some_and(|r| r.eq_ignore_ascii_case(w)) || rest.get(1..w.len() + 1).is_some_and(|r| r.eq_ignore_ascii_case(w)));
@@ -478,6 +480,13 @@ fn syntax_error(e: serde_json::Error, text: &str) -> SceneError {
         message.push_str(": vertex indices and counts are whole numbers");
     } else if message.contains("invalid value: integer") && message.contains("usize") {
         message.push_str(": vertex indices and counts cannot be negative");
+    } else if message == "trailing characters" && before.trim_end().ends_with(',') {
+        // (serde_json's word for a third number in a fixed pair)
+        message = "a third number: a point, position or force is a pair, [x, y]".into();
+    }
+    // (Rust's names of number types mean nothing to a user)
+    for (rust, plain) in [("expected usize", "expected a whole number"), ("expected u32", "expected a whole number"), ("expected f64", "expected a number")] {
+        message = message.replace(rust, plain);
     }
     SceneError::Syntax {
         line: e.line(),
