@@ -373,6 +373,36 @@ fn a_missing_scene_file_opens_as_a_new_one_that_w_writes() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Esc during a long solve cancels it and the keys typed ahead while it
+/// ran: the editor is at rest, the curve as before the key (the typed-ahead
+/// key used to start a solve of its own as soon as the cancel ended).
+#[test]
+fn esc_cancels_a_long_solve_and_the_keys_typed_ahead() {
+    let dir = temp_dir("typeahead");
+    let path = dir.join("long.json");
+    let scene = r#"{"version": 1, "curve": {"shape": "line", "vertices": 200000, "from": [0, 0], "to": [199999, 0]}, "constraints": [{"vertex": 0, "fix": ["x", "y", "theta"]}]}"#;
+    std::fs::write(&path, scene).unwrap();
+    let mut s = start(&[path.to_str().unwrap()]);
+    s.wait_for("the curve", |sc| braille_cells(sc) >= 10);
+    let before = s.screen().lines().find(|l| l.starts_with("vertex ")).unwrap_or_default().to_string();
+    s.send("50K");
+    s.wait_for("the solve to run", |sc| sc.contents().contains("solving"));
+    s.send("l");
+    thread::sleep(Duration::from_millis(200));
+    s.send("\x1b");
+    s.wait_for("the cancel", |sc| sc.contents().contains("cancelled"));
+    // (long enough for the dropped key's solve to have started and shown)
+    thread::sleep(Duration::from_millis(1500));
+    let screen = s.screen();
+    assert!(screen.contains("cancelled") && !screen.contains("solving"), "{screen}");
+    let after = screen.lines().find(|l| l.starts_with("vertex ")).unwrap_or_default().to_string();
+    assert_eq!(after, before, "the curve is as before the key");
+    s.send("q");
+    assert!(s.wait_exit().success(), "nothing changed: q quits at once");
+    assert_restored(&s);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// A rescue never overwrites an earlier one not taken back yet: the next
 /// goes to NAME.rescue-2.json, and so on (a reviewer lost a first rescue
 /// to a second crash).

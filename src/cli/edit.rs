@@ -304,6 +304,11 @@ fn cancel_requested(queue: &Queue, stop: &AtomicUsize) -> bool {
         if let Event::Key(k) = &e {
             let ctrl_c = k.code == KeyCode::Char('c') && k.modifiers.contains(KeyModifiers::CONTROL);
             if k.kind == KeyEventKind::Press && (k.code == KeyCode::Esc || ctrl_c) {
+                // (the keys typed ahead while the solve ran are dropped with
+                // it, so that the cancel leaves the editor at rest, as the
+                // solve was asked for; mouse events and resizes are kept: a
+                // release ends a drag, a resize lays the screen out)
+                queue.borrow_mut().retain(|e| !matches!(e, Event::Key(_)));
                 return true;
             }
         }
