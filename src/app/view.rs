@@ -447,9 +447,9 @@ impl App {
         self.help_width.set(text_width);
         let scroll = scroll.min(max_scroll);
         let titles = if max_scroll > 0 {
-            [" help: j/k scroll; ?, q or Esc close ".to_string(), " help: j/k scroll, q close ".to_string(), " help: j/k, q ".to_string(), " help ".to_string()]
+            [" help: j/k scroll; ?, q, Esc or Enter close ".to_string(), " help: j/k scroll; ?, q or Esc close ".to_string(), " help: j/k scroll, q close ".to_string(), " help: j/k, q ".to_string(), " help ".to_string()]
         } else {
-            [" help: ?, q or Esc close ".to_string(), " help: q close ".to_string(), " help: q ".to_string(), " help ".to_string()]
+            [" help: ?, q, Esc or Enter close ".to_string(), " help: ?, q or Esc close ".to_string(), " help: q close ".to_string(), " help: q ".to_string(), " help ".to_string()]
         };
         let title = fit(usize::from(width.saturating_sub(2)), titles);
         Clear.render(box_area, buf);
