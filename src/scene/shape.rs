@@ -334,6 +334,10 @@ pub fn sample(kind: ShapeKind, vertices: usize, p: &ShapeParams) -> Result<Vec<P
                     "spiral radii must not be negative",
                 ));
             }
+            if r0 == 0.0 && r1 == 0.0 {
+                // (else every vertex is the centre: "segment 0 has zero length")
+                return Err(err("outer", "`inner` and `outer` are both 0: a spiral needs a radius greater than zero"));
+            }
             let turns = finite("turns", p.turns, None)?;
             if turns == 0.0 {
                 return Err(err("turns", "`turns` must not be zero"));
@@ -575,6 +579,20 @@ mod tests {
         assert!((pts[0] - Point::new(2.0, 0.0)).norm() < 1e-15);
         let a = std::f64::consts::PI / 5.0;
         assert!((pts[2] - Point::new(a.cos(), a.sin())).norm() < 1e-15);
+    }
+
+    /// A spiral of no radius at all says so, by the field to fix (it used to
+    /// be "segment 0 has zero length: remove the repeated point", of
+    /// points the user never gave); one radius of 0 is a spiral from (or to)
+    /// its centre.
+    #[test]
+    fn a_spiral_without_a_radius_names_its_radii() {
+        let flat = ShapeParams { outer: Some(0.0), turns: Some(2.0), ..params() };
+        let e = sample(ShapeKind::Spiral, 20, &flat).unwrap_err();
+        assert_eq!(e.field, "outer");
+        assert!(e.message.contains("both 0"), "{}", e.message);
+        let from_centre = ShapeParams { outer: Some(1.0), turns: Some(2.0), ..params() };
+        assert!(sample(ShapeKind::Spiral, 20, &from_centre).is_ok());
     }
 
     #[test]
