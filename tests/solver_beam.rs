@@ -220,7 +220,8 @@ fn a_rod_of_30000_vertices_pushed_in_one_step_buckles_into_the_elastica() {
 /// floors) used to stop it short: "converged" at a residual of 7.8e-11, the
 /// sway 5e-4 of itself off the elastica's. Iterations that still lower the
 /// energy by more than its rounding are progress now: it ends at a
-/// residual of 6e-12, 4e-5 off. (100,000 unit segments of the default
+/// residual of 6e-12, the sway 7e-6 off (4e-5 of itself; the tolerance
+/// is 5e-5). (100,000 unit segments of the default
 /// material, pushed alike, ended 1.7% off; now 0.35%.)
 #[test]
 fn a_soft_rod_pushed_in_one_step_is_not_stopped_short_of_the_elastica() {

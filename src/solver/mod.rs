@@ -1584,7 +1584,11 @@ impl Solver {
         let mut known: Option<Residual> = None;
         let mut best = f64::INFINITY;
         let mut lowest = f64::INFINITY;
-        let mut stalled = 0;
+        let (mut stalled, mut unhalved) = (0, 0);
+        // Whether an iterate was at rest by the rule without the potential's
+        // fall (where the solve used to end): then one near at the end of
+        // the budget is taken too.
+        let mut stable_at_rest = false;
         // Whether the latest iterate could not be improved on (no step above
         // the unknowns' resolution, or no step length that goes down) while
         // near convergence, at a saddle: it is then taken as at rest.
@@ -1621,17 +1625,25 @@ impl Solver {
             // dozens of iterations without halving its residual, and was taken
             // as at rest 5e-4 short of the elastica's sway; 100,000 unit
             // segments, 1.7% short.)
+            // The rule without that fall (`unhalved`) still decides where the
+            // solve used to: at a saddle (whose escapes it times), and as the
+            // way out when the budget ends while the potential still falls.
             let progress = res.potential < lowest - (16.0 * energy_floor).max(1e-12 * res.potential.abs());
             lowest = lowest.min(res.potential);
             if res.max_abs < 0.5 * best {
                 best = res.max_abs;
-                stalled = 0;
-            } else if progress {
-                stalled = 0;
+                (stalled, unhalved) = (0, 0);
             } else {
-                stalled += 1;
+                unhalved += 1;
+                stalled = if progress { 0 } else { stalled + 1 };
             }
-            let at_rest = res.converged || (stalled >= 3 && res.near) || std::mem::take(&mut stuck);
+            let resting = std::mem::take(&mut stuck);
+            let at_rest = res.converged || (stalled >= 3 && res.near) || resting;
+            // (as the rule was: at rest, or at a saddle at rest)
+            let was_at_rest = res.converged || (unhalved >= 3 && res.near) || resting;
+            if unhalved >= 3 && res.near && inertia_known && !saddle {
+                stable_at_rest = true;
+            }
             if stalled >= 3 && res.near && inertia_known && !saddle {
                 return Ok(());
             }
@@ -1662,7 +1674,7 @@ impl Solver {
                 plain_agrees = ok && chain_negative.is_none_or(|k| k == self.factor.negative);
                 // Its direction of negative curvature; away from equilibrium
                 // only if it agrees.
-                let trusted = at_rest || plain_agrees;
+                let trusted = was_at_rest || plain_agrees;
                 if ok && !self.factor.is_positive_definite() && trusted {
                     negative_dir = self.factor.negative_direction();
                 }
@@ -1673,6 +1685,7 @@ impl Solver {
                 Some(k) => k > 0,
                 None => ok && !self.factor.is_positive_definite(),
             };
+            let at_rest = at_rest || (saddle && was_at_rest);
             // Resting at a saddle with many directions down, on a large
             // sub-step: the path passed that many bifurcations (a straight
             // rod pushed far toward its clamp); leaving along one of them
@@ -1868,6 +1881,10 @@ impl Solver {
         }
         let energy = self.assemble(q, false);
         let res = self.residual(energy, q, f, fixed, &mut r);
+        // (still going down from where the solve used to end: as good)
+        if stable_at_rest && res.near && inertia_known && !saddle {
+            return Ok(());
+        }
         Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs })
     }
 
