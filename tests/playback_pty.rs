@@ -384,7 +384,7 @@ fn esc_cancels_a_long_solve_and_the_keys_typed_ahead() {
     std::fs::write(&path, scene).unwrap();
     let mut s = start(&[path.to_str().unwrap()]);
     s.wait_for("the curve", |sc| braille_cells(sc) >= 10);
-    let before = s.screen().lines().find(|l| l.starts_with("vertex ")).unwrap_or_default().to_string();
+    let before = s.screen().lines().find(|l| l.starts_with("vertex ")).expect("the status row").to_string();
     s.send("50K");
     s.wait_for("the solve to run", |sc| sc.contents().contains("solving"));
     s.send("l");
@@ -395,10 +395,11 @@ fn esc_cancels_a_long_solve_and_the_keys_typed_ahead() {
     thread::sleep(Duration::from_millis(1500));
     let screen = s.screen();
     assert!(screen.contains("cancelled") && !screen.contains("solving"), "{screen}");
-    let after = screen.lines().find(|l| l.starts_with("vertex ")).unwrap_or_default().to_string();
-    assert_eq!(after, before, "the curve is as before the key");
+    let after = screen.lines().find(|l| l.starts_with("vertex ")).expect("the status row").to_string();
+    assert_eq!(after, before, "the selected vertex is where it was");
     s.send("q");
     assert!(s.wait_exit().success(), "nothing changed: q quits at once");
+    assert!(!s.screen().contains("unsaved changes"), "no question on the way out: {}", s.screen());
     assert_restored(&s);
     std::fs::remove_dir_all(&dir).unwrap();
 }

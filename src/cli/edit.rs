@@ -24,7 +24,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Duration;
 
 use crossterm::event::{
-    self, DisableMouseCapture, EnableMouseCapture, Event, KeyCode, KeyEventKind, KeyModifiers, MouseEventKind,
+    self, DisableMouseCapture, EnableMouseCapture, Event, KeyCode, KeyEventKind, KeyModifiers, MouseEvent, MouseEventKind,
 };
 use crossterm::execute;
 use crossterm::terminal::{EnterAlternateScreen, LeaveAlternateScreen, disable_raw_mode, enable_raw_mode};
@@ -304,11 +304,11 @@ fn cancel_requested(queue: &Queue, stop: &AtomicUsize) -> bool {
         if let Event::Key(k) = &e {
             let ctrl_c = k.code == KeyCode::Char('c') && k.modifiers.contains(KeyModifiers::CONTROL);
             if k.kind == KeyEventKind::Press && (k.code == KeyCode::Esc || ctrl_c) {
-                // (the keys typed ahead while the solve ran are dropped with
-                // it, so that the cancel leaves the editor at rest, as the
-                // solve was asked for; mouse events and resizes are kept: a
-                // release ends a drag, a resize lays the screen out)
-                queue.borrow_mut().retain(|e| !matches!(e, Event::Key(_)));
+                // (the keys typed ahead and the drag's moves queued while
+                // the solve ran are dropped with it, so that the cancel
+                // leaves the editor at rest; presses, releases (one ends a
+                // drag), scrolls and resizes are kept)
+                queue.borrow_mut().retain(|e| !matches!(e, Event::Key(_) | Event::Mouse(MouseEvent { kind: MouseEventKind::Drag(_), .. })));
                 return true;
             }
         }
