@@ -30,10 +30,11 @@ enum Command {
 }
 
 /// The subcommand a first argument that is neither one nor a file was
-/// likely meant to be (`slove`: `solve`). Without this, `flexcurve slove`
-/// opened the editor on a new scene file named `slove`, and `flexcurve
-/// slove a.json` said "the subcommand 'a.json' cannot be used with
-/// '[SCENE]'".
+/// likely meant to be (`slove`: `solve`): followed by more arguments it is
+/// refused naming it (`flexcurve slove a.json` used to say "the subcommand
+/// 'a.json' cannot be used with '[SCENE]'"); alone, it opens a new scene
+/// as any name does, and the status line asks (a word such as `bend` may
+/// be the name meant).
 fn mistyped_subcommand(first: &str) -> Option<String> {
     use clap::CommandFactory;
     let path = std::path::Path::new(first);
@@ -49,17 +50,17 @@ fn mistyped_subcommand(first: &str) -> Option<String> {
 }
 
 fn main() -> std::process::ExitCode {
-    if let Some(first) = std::env::args_os().nth(1).and_then(|a| a.into_string().ok())
-        && let Some(meant) = mistyped_subcommand(&first)
+    let first = std::env::args_os().nth(1).and_then(|a| a.into_string().ok());
+    let meant = first.as_deref().and_then(mistyped_subcommand);
+    if let (Some(first), Some(meant)) = (&first, &meant)
+        && std::env::args_os().nth(2).is_some_and(|a| !a.to_string_lossy().starts_with('-'))
     {
         use std::io::Write;
-        let _ = writeln!(
-            std::io::stderr(),
-            "error: {first} is neither a subcommand nor a file: did you mean `flexcurve {meant}`? (a new scene: name it {first}.json, say)"
-        );
+        let _ = writeln!(std::io::stderr(), "error: {first} is neither a subcommand nor a file: did you mean `flexcurve {meant}`?");
         return std::process::ExitCode::from(2);
     }
-    let args = Cli::parse();
+    let mut args = Cli::parse();
+    args.edit.near_subcommand = meant;
     let result = match &args.command {
         None => cli::edit::run(&args.edit),
         Some(Command::Solve(a)) => cli::solve::run(a),

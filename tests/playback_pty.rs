@@ -404,6 +404,21 @@ fn esc_cancels_a_long_solve_and_the_keys_typed_ahead() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A new scene's name a letter or two off a subcommand opens as any new
+/// file does, the status line asking whether the subcommand was meant;
+/// nothing is written unless saved.
+#[test]
+fn a_new_file_named_like_a_subcommand_asks_about_it() {
+    let name = "slove";
+    assert!(!std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(name).exists());
+    let mut s = start(&[name]);
+    s.wait_for("the question", |sc| sc.contents().contains("new file") && sc.contents().contains("did you mean `flexcurve solve`?"));
+    s.send("q");
+    assert!(s.wait_exit().success());
+    assert_restored(&s);
+    assert!(!std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(name).exists(), "nothing written");
+}
+
 /// A rescue never overwrites an earlier one not taken back yet: the next
 /// goes to NAME.rescue-2.json, and so on (a reviewer lost a first rescue
 /// to a second crash).

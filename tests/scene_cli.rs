@@ -208,30 +208,32 @@ fn a_dash_output_is_standard_output_and_a_missing_scene_is_named_once() {
 }
 
 /// A first argument that is neither a subcommand nor a file, but within
-/// two letters of a subcommand, is taken for a typo of it: `flexcurve
-/// slove` used to open the editor on a new scene file named `slove`, and
-/// `flexcurve slove a.json` said "the subcommand 'a.json' cannot be used
-/// with '[SCENE]'". Other new names still open the editor (which needs a
-/// terminal here, so it says so instead).
+/// two edits of a subcommand, followed by another argument, is taken for
+/// a typo of it (`flexcurve slove a.json` said "the subcommand 'a.json'
+/// cannot be used with '[SCENE]'"). Alone (or with options), it is a new
+/// scene's name as any other, the status line asking (seen in the pty
+/// tests); an existing file or a name with an extension is never taken
+/// for one.
 #[test]
 fn a_mistyped_subcommand_is_named_with_the_one_meant() {
     let run = |args: &[&str]| {
         let out = Command::new(env!("CARGO_BIN_EXE_flexcurve")).current_dir(dir()).args(args).stdin(std::process::Stdio::null()).output().unwrap();
         (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
     };
-    for (args, meant) in [(&["slove"][..], "solve"), (&["slove", "a.json"][..], "solve"), (&["ply", "a.json", "b.keys"][..], "play"), (&["expot"][..], "export"), (&["bnech"][..], "bench")] {
+    for (args, meant) in [(&["slove", "a.json"][..], "solve"), (&["ply", "a.json", "b.keys"][..], "play"), (&["expot", "x.json"][..], "export"), (&["bnech", "x"][..], "bench")] {
         let (code, err) = run(args);
         assert_eq!(code, Some(2), "{args:?}: {err}");
         assert!(err.contains(&format!("{} is neither a subcommand nor a file: did you mean `flexcurve {meant}`?", args[0])), "{args:?}: {err}");
         assert!(!dir().join(args[0]).exists(), "nothing written");
     }
-    // a new scene's name far from every subcommand, a name with an
-    // extension, an existing file: the editor (no terminal here)
-    std::fs::write(dir().join("slove2"), "").unwrap();
-    for args in [&["newscene"][..], &["slove.json"][..]] {
+    // alone or with options, an existing file of a typo's name, a name with
+    // an extension within two edits (ply.j): the editor (no terminal here)
+    std::fs::write(dir().join("slove"), "").unwrap();
+    for args in [&["slove"][..], &["bend", "--record", "b.keys"][..], &["ply.j", "x.json"][..], &["slove", "x.json"][..]] {
         let (code, err) = run(args);
-        assert!(code == Some(1) && err.contains("the editor needs a terminal"), "{args:?}: {err}");
+        assert!(!err.contains("neither a subcommand"), "{args:?}: {err}");
+        let _ = code;
     }
-    let (_, err) = run(&["slove2"]);
-    assert!(!err.contains("neither a subcommand"), "an existing file is opened: {err}");
+    let (code, err) = run(&["bend"]);
+    assert!(code == Some(1) && err.contains("the editor needs a terminal"), "{err}");
 }

@@ -43,6 +43,10 @@ pub struct Args {
     /// `flexcurve play`; notation in the README's "Key scripts").
     #[arg(long, value_name = "FILE.keys")]
     pub record: Option<PathBuf>,
+    /// The subcommand a new scene's name is one or two letters off, if any
+    /// (`slove`: `solve`), for the status line to ask about.
+    #[arg(skip)]
+    pub near_subcommand: Option<String>,
 }
 
 pub fn run(args: &Args) -> CliResult {
@@ -74,7 +78,8 @@ pub fn run(args: &Args) -> CliResult {
     };
     let mut app = App::new(scene, args.scene.clone())?;
     if new_file {
-        app.message = Some(app::Message { text: "new file: the built-in scene; :w writes it".into(), error: false });
+        let asked = args.near_subcommand.as_ref().map_or(String::new(), |c| format!(" (did you mean `flexcurve {c}`?)"));
+        app.message = Some(app::Message { text: format!("new file: the built-in scene; :w writes it{asked}"), error: false });
     }
     // (rescues left by editors a signal or a hang-up ended)
     let left: Vec<PathBuf> = rescue_paths(args.scene.as_deref()).into_iter().filter(|p| p.is_file()).collect();
