@@ -100,10 +100,13 @@ fn a_third_number_in_a_pair_and_number_types_are_said_plainly() {
     check(text, &["a third number", "a pair, [x, y]"], "3]]");
     let text = scene(r#"  "constraints": [ { "vertex": 1, "position": [1, 2, 3] } ]"#);
     check(&text, &["a third number"], "3] }");
+    // one number a line, as jq and Python's indent write JSON
+    let text = scene("  \"constraints\": [ { \"vertex\": 1, \"position\": [\n      1,\n      2,\n      3\n    ] } ]");
+    check(&text, &["a third number"], "3\n");
     let text = scene(r#"  "constraints": [ { "vertex": 1.5, "fix": ["x"] } ]"#);
     check(&text, &["expected a whole number", "whole numbers"], "1.5");
     let text = "{ \"version\": \"1\", \"curve\": { \"points\": [[0, 0], [1, 0]] } }";
-    check(text, &["string \"1\", expected a whole number"], "\"1\"");
+    check(text, &["string \"1\", expected a whole number, 0 or more"], "\"1\"");
     for text in [text.to_string(), scene(r#"  "constraints": [ { "vertex": 1.5, "fix": ["x"] } ]"#)] {
         let msg = read_err(&text).to_string();
         assert!(!msg.contains("usize") && !msg.contains("u32") && !msg.contains("f64"), "{msg}");

@@ -463,7 +463,10 @@ fn syntax_error(e: serde_json::Error, text: &str) -> SceneError {
     // bytes from 1 and stops on the offending character, or just past it).
     let line = text.lines().nth(e.line().saturating_sub(1)).unwrap_or("");
     let at = e.column().saturating_sub(1);
-    let (before, rest) = (line.get(..at).unwrap_or(""), line.get(at..).unwrap_or(""));
+    let rest = line.get(at..).unwrap_or("");
+    // (and all the text before it: a pair may be written one number a line)
+    let line_start: usize = text.split_inclusive('\n').take(e.line().saturating_sub(1)).map(str::len).sum();
+    let before = text.get(..line_start + at.min(line.len())).unwrap_or("");
     let not_a_number = ["nan", "infinity", "-infinity", "inf", "-inf", "-nan"]
         .iter()
         .any(|w| rest.get(..w.len()).is_some_and(|r| r.eq_ignore_ascii_case(w)) || rest.get(1..w.len() + 1).is_some_and(|r| r.eq_ignore_ascii_case(w)));
@@ -485,7 +488,7 @@ fn syntax_error(e: serde_json::Error, text: &str) -> SceneError {
         message = "a third number: a point, position or force is a pair, [x, y]".into();
     }
     // (Rust's names of number types mean nothing to a user)
-    for (rust, plain) in [("expected usize", "expected a whole number"), ("expected u32", "expected a whole number"), ("expected f64", "expected a number")] {
+    for (rust, plain) in [("expected usize", "expected a whole number, 0 or more"), ("expected u32", "expected a whole number, 0 or more"), ("expected f64", "expected a number")] {
         message = message.replace(rust, plain);
     }
     SceneError::Syntax {
