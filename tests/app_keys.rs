@@ -293,6 +293,18 @@ fn undoing_back_to_the_saved_state_leaves_nothing_unsaved() {
     assert!(a.is_dirty(), "a new edit after an undo: another state");
     drive(&mut a, keys("u"));
     assert!(!a.is_dirty());
+    // Undone past the save, then a new edit: a state the file never held,
+    // though as many edits from the start as the saved one.
+    drive(&mut a, keys("uj"));
+    assert!(a.is_dirty(), "a new edit from before the save");
+    drive(&mut a, vec![code(KeyCode::Char('r'), KeyModifiers::CONTROL)]);
+    assert!(a.is_dirty(), "nothing to redo: still the new edit");
+    drive(&mut a, keys("u"));
+    assert!(a.is_dirty(), "undone to before the save");
+    drive(&mut a, keys("k"));
+    drive(&mut a, keys(&format!(":w {}\n", path.display())));
+    drive(&mut a, keys("ku"));
+    assert!(!a.is_dirty());
     drive(&mut a, keys("q"));
     assert!(a.should_quit(), "q quits without asking");
     std::fs::remove_dir_all(&dir).unwrap();
@@ -366,11 +378,14 @@ fn esc_typed_just_before_a_key_still_counts_as_both() {
     let mut b = default_app();
     drive(&mut b, vec![key('z')]);
     assert!(b.message().is_some_and(|m| m.error), "{:?}", b.message());
-    drive(&mut b, vec![code(KeyCode::Char('5'), KeyModifiers::ALT), key('l')]);
+    drive(&mut b, vec![code(KeyCode::Char('5'), KeyModifiers::ALT)]);
     let mut c = default_app();
-    drive(&mut c, vec![key('z'), code(KeyCode::Esc, KeyModifiers::NONE), key('5'), key('l')]);
+    drive(&mut c, vec![key('z'), code(KeyCode::Esc, KeyModifiers::NONE), key('5')]);
+    assert_eq!(b.message(), c.message(), "the message as after Esc 5");
+    assert_eq!(b.message(), None);
+    drive(&mut b, vec![key('l')]);
+    drive(&mut c, vec![key('l')]);
     assert_eq!(b.state(), c.state(), "Alt+5 l moves as Esc 5 l");
-    assert_eq!(b.message(), c.message());
     let mut d = default_app();
     drive(&mut d, vec![key('z'), code(KeyCode::Char('0'), KeyModifiers::ALT)]);
     assert_eq!(d.message(), None, "the error is cleared");

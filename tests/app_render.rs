@@ -164,7 +164,7 @@ fn a_too_small_terminal() {
     // was cut to "terminal too / small / (12x3):").
     for (w, h) in [(12, 3), (10, 2), (29, 5), (40, 2)] {
         let shown = screen(&mut default_app(), w, h, vec![]);
-        assert!(shown.contains("needs 30x6") || shown.replace('\n', " ").contains("needs 30x6"), "{w}x{h}: {shown}");
+        assert!(shown.replace('\n', " ").contains("needs 30x6"), "{w}x{h}: {shown}");
     }
 }
 

@@ -500,11 +500,19 @@ fn scrolled_to_end(text: &str, width: usize) -> String {
     if columns(text) <= width {
         return text.to_string();
     }
-    if width == 0 {
-        return String::new();
+    // From the end, glyph by glyph, while the tail and the `…` fit (at one
+    // column, the last glyph alone: the cursor stays in sight).
+    let room = if width > 1 { width - 1 } else { width };
+    let (mut start, mut used) = (text.len(), 0);
+    for (i, c) in text.char_indices().rev() {
+        let w = columns(&text[i..i + c.len_utf8()]);
+        if used + w > room {
+            break;
+        }
+        (start, used) = (i, used + w);
     }
-    let tail = text.char_indices().map(|(i, _)| &text[i..]).find(|t| columns(t) < width).unwrap_or("");
-    format!("…{tail}")
+    let tail = &text[start..];
+    if width > 1 { format!("…{tail}") } else { tail.to_string() }
 }
 
 /// A float rounded to `digits` decimals for display, without "-0".
@@ -597,6 +605,16 @@ mod tests {
         let ((x0, _), (x1, _)) = clip((-10.0, 5.0), (20.0, 5.0), r, r).unwrap();
         assert_eq!((x0, x1), (-0.5, 9.5));
         assert_eq!(clip((f64::NAN, 0.0), (1.0, 1.0), r, r), None);
+    }
+
+    #[test]
+    fn a_scrolled_line_keeps_its_end_in_the_width() {
+        assert_eq!(scrolled_to_end(":w a█", 10), ":w a█");
+        assert_eq!(scrolled_to_end(":w abcdef█", 6), "…cdef█");
+        assert_eq!(scrolled_to_end(":w abc█", 1), "█", "the cursor alone");
+        assert_eq!(scrolled_to_end(":w 漢字█", 4), "…字█", "wide glyphs by their columns");
+        let long = format!(":w {}█", "x".repeat(4096));
+        assert_eq!(scrolled_to_end(&long, 80).chars().count(), 80);
     }
 
     #[test]
