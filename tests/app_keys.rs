@@ -310,6 +310,27 @@ fn undoing_back_to_the_saved_state_leaves_nothing_unsaved() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// `:w` onto the file the session is recorded to (`--record`) is refused:
+/// it would replace the recording with the scene. Elsewhere it saves.
+#[test]
+fn saving_over_the_recording_is_refused() {
+    let dir = std::env::temp_dir().join(format!("flexcurve-app-keys-rec-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let rec = dir.join("session.keys");
+    std::fs::write(&rec, "# a recording\n").unwrap();
+    let mut a = default_app();
+    a.set_recording_file(Some(rec.clone()));
+    drive(&mut a, keys(&format!("k:w {}\n", rec.display())));
+    let m = a.message().expect("a message");
+    assert!(m.error && m.text.contains("is the file this session is recorded to"), "{m:?}");
+    assert_eq!(std::fs::read_to_string(&rec).unwrap(), "# a recording\n", "the recording is kept");
+    assert!(a.is_dirty());
+    let other = dir.join("scene.json");
+    drive(&mut a, keys(&format!(":w {}\n", other.display())));
+    assert!(other.is_file() && !a.is_dirty(), "{:?}", a.message());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn mouse_press_selects_and_drag_moves() {
     let mut a = default_app();

@@ -168,6 +168,18 @@ fn an_output_named_twice_or_over_the_script_is_refused() {
         assert!(!dir.join("o.json").exists(), "{extra:?}: nothing written");
         assert_eq!(std::fs::read(&keys).unwrap(), script, "{extra:?}: the script is kept");
     }
+    // the scene as the SVG, and the script through a hard link
+    let scene_copy = dir.join("s.json");
+    std::fs::copy(&scene, &scene_copy).unwrap();
+    let kept = std::fs::read(&scene_copy).unwrap();
+    let out = bin().current_dir(&dir).args(["play", "s.json", "k.keys", "--svg", "./s.json"]).output().unwrap();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--svg ./s.json is the scene being replayed"), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read(&scene_copy).unwrap(), kept, "the scene is kept");
+    let _ = std::fs::remove_file(dir.join("hard.keys"));
+    std::fs::hard_link(&keys, dir.join("hard.keys")).unwrap();
+    let out = run(&["--out", "hard.keys"]);
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("is the key script being replayed"), "a hard link");
+    assert_eq!(std::fs::read(&keys).unwrap(), script);
     ok(run(&["--out", "o.json", "--svg", "o.svg"]));
     assert!(dir.join("o.json").is_file() && dir.join("o.svg").is_file());
 }

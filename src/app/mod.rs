@@ -159,6 +159,8 @@ pub struct App {
     pub(crate) show_timing: bool,
     pub(crate) monochrome: bool,
     pub(crate) recording: Option<Vec<Event>>,
+    /// See [`App::set_recording_file`].
+    pub(crate) recording_file: Option<PathBuf>,
     /// Asked while a solve runs on a worker thread: true cancels it.
     pub(crate) interrupt: Option<Interrupt>,
     /// The canvas area of the last draw (for mouse mapping).
@@ -273,6 +275,7 @@ impl App {
             show_timing: false,
             monochrome: false,
             recording: None,
+            recording_file: None,
             interrupt: None,
             canvas_area: Cell::new(Rect::default()),
             help_max_scroll: Cell::new(u16::MAX),
@@ -421,6 +424,12 @@ impl App {
     /// Draws without colour (NO_COLOR); markers are glyphs anyway.
     pub fn set_monochrome(&mut self, on: bool) {
         self.monochrome = on;
+    }
+
+    /// The file the session's input is recorded to (`--record`): a save
+    /// there is refused (it would replace the recording with the scene).
+    pub fn set_recording_file(&mut self, path: Option<PathBuf>) {
+        self.recording_file = path;
     }
 
     /// Starts recording every event that [`App::handle_event`] counts.

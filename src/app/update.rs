@@ -626,6 +626,10 @@ impl App {
             self.fail("no file name: save with :w FILE".into());
             return false;
         };
+        if self.recording_file.as_deref().is_some_and(|r| crate::scene::same_file(r, &path)) {
+            self.fail(format!("not saved: {} is the file this session is recorded to; save with :w FILE", path.display()));
+            return false;
+        }
         match self.result_scene().save_atomic(&path) {
             Ok(()) => {
                 self.info(format!("saved {}", path.display()));

@@ -90,6 +90,7 @@ pub fn run(args: &Args) -> CliResult {
         let text = format!("{} holds unsaved changes of an earlier session{more}: open it to take them back", last.display());
         app.message = Some(app::Message { text, error: false });
     }
+    app.set_recording_file(args.record.clone());
     app.set_show_timing(true);
     app.set_monochrome(std::env::var_os("NO_COLOR").is_some_and(|v| !v.is_empty()));
 

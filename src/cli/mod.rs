@@ -35,21 +35,7 @@ pub fn fail(msg: impl Into<String>) -> Box<dyn std::error::Error> {
     msg.into().into()
 }
 
-/// Whether two paths name the same file, whether or not it exists yet
-/// (the same file through another spelling or a link counts too).
-pub fn same_file(a: &std::path::Path, b: &std::path::Path) -> bool {
-    fn resolved(p: &std::path::Path) -> Option<std::path::PathBuf> {
-        if let Ok(c) = std::fs::canonicalize(p) {
-            return Some(c);
-        }
-        let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(std::path::Path::new("."));
-        Some(std::fs::canonicalize(dir).ok()?.join(p.file_name()?))
-    }
-    match (resolved(a), resolved(b)) {
-        (Some(a), Some(b)) => a == b,
-        _ => a == b,
-    }
-}
+pub use crate::scene::same_file;
 
 /// Opens a scene file (read, parse, build), its errors named by the file
 /// (a read error names it already).

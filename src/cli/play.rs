@@ -191,6 +191,12 @@ fn distinct_outputs(args: &Args) -> CliResult {
     {
         return Err(fail(format!("--out and --svg both write to {}: give them different files", out.display())));
     }
+    if let Some(svg) = files(&args.svg)
+        && args.scene != Path::new(BUILTIN)
+        && super::same_file(&svg, &args.scene)
+    {
+        return Err(fail(format!("--svg {} is the scene being replayed: write the SVG to another file", svg.display())));
+    }
     for (name, p) in [("--out", files(&args.out)), ("--svg", files(&args.svg))] {
         if let Some(p) = p
             && args.keys != Path::new("-")

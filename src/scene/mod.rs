@@ -447,6 +447,28 @@ pub fn parse_dof(name: &str) -> Result<Dof, SceneError> {
     })
 }
 
+/// Whether two paths name the same file, whether or not it exists yet:
+/// through another spelling, a symbolic link, or (where both exist, on
+/// Unix) a hard link.
+pub fn same_file(a: &Path, b: &Path) -> bool {
+    #[cfg(unix)]
+    if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
+        use std::os::unix::fs::MetadataExt;
+        return (x.dev(), x.ino()) == (y.dev(), y.ino());
+    }
+    fn resolved(p: &Path) -> Option<std::path::PathBuf> {
+        if let Ok(c) = std::fs::canonicalize(p) {
+            return Some(c);
+        }
+        let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        Some(std::fs::canonicalize(dir).ok()?.join(p.file_name()?))
+    }
+    match (resolved(a), resolved(b)) {
+        (Some(a), Some(b)) => a == b,
+        _ => a == b,
+    }
+}
+
 /// Turns serde_json's message about `text` into one a user can act on:
 /// the position goes to the error's own fields, an empty text and a text
 /// that is not an object say so, and number troubles get a hint.
