@@ -404,6 +404,39 @@ fn esc_cancels_a_long_solve_and_the_keys_typed_ahead() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// Esc during a drag's long solve cancels the drag's moves queued while
+/// it ran too (they were merged into one that started a solve at once).
+#[test]
+fn esc_cancels_a_drags_long_solve_and_its_queued_moves() {
+    let dir = temp_dir("dragahead");
+    let path = dir.join("long.json");
+    let scene = r#"{"version": 1, "curve": {"shape": "line", "vertices": 200000, "from": [0, 0], "to": [199999, 0]}, "constraints": [{"vertex": 0, "fix": ["x", "y", "theta"]}]}"#;
+    std::fs::write(&path, scene).unwrap();
+    let mut s = start(&[path.to_str().unwrap()]);
+    s.wait_for("the curve and the selected vertex", |sc| braille_cells(sc) >= 10 && find_marker(&sc.contents()).is_some());
+    let (col, row) = find_marker(&s.screen()).expect("the selected vertex's [ ] marker");
+    let before = s.screen().lines().find(|l| l.starts_with("vertex ")).expect("the status row").to_string();
+    s.send(&format!("\x1b[<0;{};{}M", col + 1, row + 1));
+    s.send(&format!("\x1b[<32;{};{}M", col + 1, row + 1 - 8));
+    s.wait_for("the drag's solve to run", |sc| sc.contents().contains("solving"));
+    s.send(&format!("\x1b[<32;{};{}M", col - 2, row + 1 - 8));
+    thread::sleep(Duration::from_millis(200));
+    s.send("\x1b");
+    s.wait_for("the cancel", |sc| sc.contents().contains("cancelled"));
+    thread::sleep(Duration::from_millis(1500));
+    let screen = s.screen();
+    assert!(screen.contains("cancelled") && !screen.contains("solving"), "{screen}");
+    // (the press grabs the vertex nearest the cell: one of hundreds there,
+    // still on the axis where nothing moved)
+    let after = screen.lines().find(|l| l.starts_with("vertex ")).expect("the status row").to_string();
+    assert!(before.contains(", 0.000)") && after.contains(", 0.000)"), "the curve did not move: {after}");
+    s.send(&format!("\x1b[<0;{};{}m", col - 2, row + 1 - 8));
+    s.send("q");
+    assert!(s.wait_exit().success());
+    assert_restored(&s);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// A new scene's name a letter or two off a subcommand opens as any new
 /// file does, the status line asking whether the subcommand was meant;
 /// nothing is written unless saved.
