@@ -182,8 +182,10 @@ fn one_standard_output(args: &Args) -> CliResult {
     }
 }
 
-/// Refuses an output file named twice, or the key script as an output:
-/// one write would undo the other, or the script be lost.
+/// Refuses an output file named twice, the key script as an output, or
+/// the scene as the SVG: one write would undo the other, or the script or
+/// the scene be lost. (`--out` onto the scene is allowed: the result is a
+/// scene too, the one replayed plus its state.)
 fn distinct_outputs(args: &Args) -> CliResult {
     let files = |p: &Option<PathBuf>| p.clone().filter(|p| p != Path::new("-"));
     if let (Some(out), Some(svg)) = (files(&args.out), files(&args.svg))
