@@ -180,6 +180,16 @@ fn an_output_named_twice_or_over_the_script_is_refused() {
     let out = run(&["--out", "hard.keys"]);
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("is the key script being replayed"), "a hard link");
     assert_eq!(std::fs::read(&keys).unwrap(), script);
+    // a symbolic link to a file not made yet is that file
+    #[cfg(unix)]
+    {
+        let _ = std::fs::remove_file(dir.join("later.json"));
+        let _ = std::fs::remove_file(dir.join("soon.json"));
+        std::os::unix::fs::symlink("soon.json", dir.join("later.json")).unwrap();
+        let out = run(&["--out", "later.json", "--svg", "soon.json"]);
+        assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("both write to later.json"), "a dangling link");
+        assert!(!dir.join("soon.json").exists());
+    }
     ok(run(&["--out", "o.json", "--svg", "o.svg"]));
     assert!(dir.join("o.json").is_file() && dir.join("o.svg").is_file());
 }

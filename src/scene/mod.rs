@@ -448,22 +448,28 @@ pub fn parse_dof(name: &str) -> Result<Dof, SceneError> {
 }
 
 /// Whether two paths name the same file, whether or not it exists yet:
-/// through another spelling, a symbolic link, or (where both exist, on
-/// Unix) a hard link.
+/// through another spelling, a symbolic link (one to a file not made yet
+/// too), or (where both exist, on Unix) a hard link.
 pub fn same_file(a: &Path, b: &Path) -> bool {
     #[cfg(unix)]
     if let (Ok(x), Ok(y)) = (std::fs::metadata(a), std::fs::metadata(b)) {
         use std::os::unix::fs::MetadataExt;
         return (x.dev(), x.ino()) == (y.dev(), y.ino());
     }
-    fn resolved(p: &Path) -> Option<std::path::PathBuf> {
+    fn resolved(p: &Path, links: usize) -> Option<std::path::PathBuf> {
         if let Ok(c) = std::fs::canonicalize(p) {
             return Some(c);
         }
         let dir = p.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        // (a link to a file not made yet: where a write through it goes)
+        if let Ok(target) = std::fs::read_link(p)
+            && links < 16
+        {
+            return resolved(&dir.join(target), links + 1);
+        }
         Some(std::fs::canonicalize(dir).ok()?.join(p.file_name()?))
     }
-    match (resolved(a), resolved(b)) {
+    match (resolved(a, 0), resolved(b, 0)) {
         (Some(a), Some(b)) => a == b,
         _ => a == b,
     }
