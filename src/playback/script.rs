@@ -986,6 +986,19 @@ mod tests {
             ]
         }
 
+        /// The case proptest once shrank a failure of
+        /// `recorded_events_round_trip` to (its seed file is not kept: the
+        /// top level holds only the package's own directories): `>` with
+        /// Shift, written `<S-gt>`.
+        #[test]
+        fn shift_greater_than_round_trips() {
+            let event = Event::Key(KeyEvent::new(KeyCode::Char('>'), KeyModifiers::SHIFT));
+            let text = Script::from_steps(vec![Step::Event(event.clone())]).to_notation();
+            assert!(text.contains("<S-gt>"), "{text}");
+            let back = Script::parse(&text).unwrap();
+            assert_eq!(back.steps(), [Step::Event(normalize(&event))].as_slice(), "{text}");
+        }
+
         proptest! {
             #[test]
             fn random_text_never_panics(text in ".{0,200}") {
