@@ -484,9 +484,14 @@ fn help_top_at(blocks: &[Vec<String>], line: usize) -> HelpTop {
 /// The first of `variants` (longest first) that fits in `width` columns,
 /// else the last.
 fn fit<const N: usize>(width: usize, variants: [String; N]) -> String {
+    first_that_fits(variants, |v| v.chars().count() <= width)
+}
+
+/// The first of `variants` that `fits` accepts, else the last.
+fn first_that_fits<const N: usize>(variants: [String; N], fits: impl Fn(&str) -> bool) -> String {
     let mut variants = variants.into_iter().peekable();
     while let Some(v) = variants.next() {
-        if variants.peek().is_none() || v.chars().count() <= width {
+        if variants.peek().is_none() || fits(&v) {
             return v;
         }
     }
@@ -538,9 +543,8 @@ impl Widget for &App {
             ];
             let width = usize::from(area.width).max(1);
             let rows = |t: &str| textwrap::wrap(t, textwrap::Options::new(width).word_splitter(textwrap::WordSplitter::NoHyphenation)).len();
-            let last = variants.len() - 1;
-            let text = variants.iter().position(|t| rows(t) <= usize::from(area.height)).map_or(&variants[last], |i| &variants[i]);
-            Paragraph::new(text.as_str()).wrap(Wrap { trim: true }).render(area, buf);
+            let text = first_that_fits(variants, |t| rows(t) <= usize::from(area.height));
+            Paragraph::new(text).wrap(Wrap { trim: true }).render(area, buf);
             return;
         }
         // A long message wraps onto up to three rows, taken from the canvas.
