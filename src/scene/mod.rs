@@ -489,11 +489,11 @@ fn syntax_error(e: serde_json::Error, text: &str) -> SceneError {
     }
     // The text from the error's position on (serde_json's column counts
     // bytes from 1 and stops on the offending character, or just past it).
-    let line = text.lines().nth(e.line().saturating_sub(1)).unwrap_or("");
-    let at = e.column().saturating_sub(1);
-    let rest = line.get(at..).unwrap_or("");
     // (and all the text before it: a pair may be written one number a line)
     let line_start: usize = text.split_inclusive('\n').take(e.line().saturating_sub(1)).map(str::len).sum();
+    let line = text[line_start..].lines().next().unwrap_or("");
+    let at = e.column().saturating_sub(1);
+    let rest = line.get(at..).unwrap_or("");
     let before = text.get(..line_start + at.min(line.len())).unwrap_or("");
     let not_a_number = ["nan", "infinity", "-infinity", "inf", "-inf", "-nan"]
         .iter()
