@@ -53,8 +53,9 @@ pub struct Args {
     /// listed with the position of its key.
     #[arg(long)]
     pub strict: bool,
-    /// Show where the replay is on standard error (the key being replayed,
-    /// of how many, and the time so far) once it has run half a second: a
+    /// Show where the replay is on standard error (the key, mouse event or
+    /// resize being replayed, of how many events, and the time so far) once
+    /// it has run half a second: a
     /// line rewritten in place on a terminal, which is the default there;
     /// elsewhere (or where TERM is dumb), with this flag, a line a second.
     #[arg(long, conflicts_with = "no_progress")]
