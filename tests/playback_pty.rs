@@ -373,29 +373,48 @@ fn a_missing_scene_file_opens_as_a_new_one_that_w_writes() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The editor in a pty on a clamped straight line of 200,000 vertices (a
+/// scene in a directory of its own, `tag` naming it), the curve drawn:
+/// moves of its end take seconds to solve.
+fn start_on_a_long_line(tag: &str) -> (std::path::PathBuf, Session) {
+    let dir = temp_dir(tag);
+    let path = dir.join("long.json");
+    let scene = r#"{"version": 1, "curve": {"shape": "line", "vertices": 200000, "from": [0, 0], "to": [199999, 0]}, "constraints": [{"vertex": 0, "fix": ["x", "y", "theta"]}]}"#;
+    std::fs::write(&path, scene).unwrap();
+    let s = start(&[path.to_str().unwrap()]);
+    s.wait_for("the curve", |sc| braille_cells(sc) >= 10);
+    (dir, s)
+}
+
+/// The status row of the selected vertex ("vertex N of ...  at (x, y)").
+fn status_row(screen: &str) -> String {
+    screen.lines().find(|l| l.starts_with("vertex ")).expect("the status row").to_string()
+}
+
+/// Esc while a solve runs, with events queued behind it: the solve is
+/// cancelled, and 1.5 s later (long enough for a solve a dropped event
+/// would start to have shown) the editor is still at rest. The screen then.
+fn cancel_and_rest(s: &mut Session) -> String {
+    thread::sleep(Duration::from_millis(200));
+    s.send("\x1b");
+    s.wait_for("the cancel", |sc| sc.contents().contains("cancelled"));
+    thread::sleep(Duration::from_millis(1500));
+    let screen = s.screen();
+    assert!(screen.contains("cancelled") && !screen.contains("solving"), "{screen}");
+    screen
+}
+
 /// Esc during a long solve cancels it and the keys typed ahead while it
 /// ran: the editor is at rest, the curve as before the key (the typed-ahead
 /// key used to start a solve of its own as soon as the cancel ended).
 #[test]
 fn esc_cancels_a_long_solve_and_the_keys_typed_ahead() {
-    let dir = temp_dir("typeahead");
-    let path = dir.join("long.json");
-    let scene = r#"{"version": 1, "curve": {"shape": "line", "vertices": 200000, "from": [0, 0], "to": [199999, 0]}, "constraints": [{"vertex": 0, "fix": ["x", "y", "theta"]}]}"#;
-    std::fs::write(&path, scene).unwrap();
-    let mut s = start(&[path.to_str().unwrap()]);
-    s.wait_for("the curve", |sc| braille_cells(sc) >= 10);
-    let before = s.screen().lines().find(|l| l.starts_with("vertex ")).expect("the status row").to_string();
+    let (dir, mut s) = start_on_a_long_line("typeahead");
+    let before = status_row(&s.screen());
     s.send("50K");
     s.wait_for("the solve to run", |sc| sc.contents().contains("solving"));
     s.send("l");
-    thread::sleep(Duration::from_millis(200));
-    s.send("\x1b");
-    s.wait_for("the cancel", |sc| sc.contents().contains("cancelled"));
-    // (long enough for the dropped key's solve to have started and shown)
-    thread::sleep(Duration::from_millis(1500));
-    let screen = s.screen();
-    assert!(screen.contains("cancelled") && !screen.contains("solving"), "{screen}");
-    let after = screen.lines().find(|l| l.starts_with("vertex ")).expect("the status row").to_string();
+    let after = status_row(&cancel_and_rest(&mut s));
     assert_eq!(after, before, "the selected vertex is where it was");
     s.send("q");
     assert!(s.wait_exit().success(), "nothing changed: q quits at once");
@@ -408,27 +427,17 @@ fn esc_cancels_a_long_solve_and_the_keys_typed_ahead() {
 /// it ran too (they were merged into one that started a solve at once).
 #[test]
 fn esc_cancels_a_drags_long_solve_and_its_queued_moves() {
-    let dir = temp_dir("dragahead");
-    let path = dir.join("long.json");
-    let scene = r#"{"version": 1, "curve": {"shape": "line", "vertices": 200000, "from": [0, 0], "to": [199999, 0]}, "constraints": [{"vertex": 0, "fix": ["x", "y", "theta"]}]}"#;
-    std::fs::write(&path, scene).unwrap();
-    let mut s = start(&[path.to_str().unwrap()]);
-    s.wait_for("the curve and the selected vertex", |sc| braille_cells(sc) >= 10 && find_marker(&sc.contents()).is_some());
+    let (dir, mut s) = start_on_a_long_line("dragahead");
+    s.wait_for("the selected vertex", |sc| find_marker(&sc.contents()).is_some());
     let (col, row) = find_marker(&s.screen()).expect("the selected vertex's [ ] marker");
-    let before = s.screen().lines().find(|l| l.starts_with("vertex ")).expect("the status row").to_string();
+    let before = status_row(&s.screen());
     s.send(&format!("\x1b[<0;{};{}M", col + 1, row + 1));
     s.send(&format!("\x1b[<32;{};{}M", col + 1, row + 1 - 8));
     s.wait_for("the drag's solve to run", |sc| sc.contents().contains("solving"));
     s.send(&format!("\x1b[<32;{};{}M", col - 2, row + 1 - 8));
-    thread::sleep(Duration::from_millis(200));
-    s.send("\x1b");
-    s.wait_for("the cancel", |sc| sc.contents().contains("cancelled"));
-    thread::sleep(Duration::from_millis(1500));
-    let screen = s.screen();
-    assert!(screen.contains("cancelled") && !screen.contains("solving"), "{screen}");
     // (the press grabs the vertex nearest the cell: one of hundreds there,
     // still on the axis where nothing moved)
-    let after = screen.lines().find(|l| l.starts_with("vertex ")).expect("the status row").to_string();
+    let after = status_row(&cancel_and_rest(&mut s));
     assert!(before.contains(", 0.000)") && after.contains(", 0.000)"), "the curve did not move: {after}");
     s.send(&format!("\x1b[<0;{};{}m", col - 2, row + 1 - 8));
     s.send("q");
