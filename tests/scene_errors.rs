@@ -116,6 +116,35 @@ fn a_third_number_in_a_pair_and_number_types_are_said_plainly() {
     assert!(msg.contains("trailing characters") && !msg.contains("third"), "{msg}");
 }
 
+/// A value of the wrong type or an unknown name found while reading names
+/// its field, as the errors found after reading do (`curve.shape: unknown
+/// variant`); an error about a whole object names the object, and one
+/// about the scene itself names nothing.
+#[test]
+fn reading_errors_name_the_field() {
+    let named = |text: &str, path: &str| {
+        let msg = read_err(text).to_string();
+        let (line, column) = read_err(text).position().unwrap_or_else(|| panic!("no position in {msg:?}"));
+        let prefix = format!("line {line}, column {column}: {path}");
+        assert!(msg.starts_with(&prefix), "{msg:?} does not start with {prefix:?}");
+        msg
+    };
+    named("{ \"version\": \"1\", \"curve\": { \"points\": [[0, 0], [1, 0]] } }", "version: invalid type");
+    named("{\n  \"version\": 1,\n  \"curve\": { \"shape\": \"heart\", \"vertices\": 8 }\n}", "curve.shape: unknown variant `heart`");
+    named(&scene("  \"material\": { \"E\": \"2\" }"), "material.E: invalid type: string");
+    named(&scene("  \"constraints\": [ { \"vertex\": 0, \"fix\": [\"x\"] }, { \"vertex\": 1.5, \"fix\": [\"x\"] } ]"), "constraints[1].vertex: invalid type: floating point");
+    named(&scene("  \"constraints\": [ { \"vertex\": 1, \"postion\": [1, 1] } ]"), "constraints[0]: unknown field `postion`");
+    named(&scene("  \"loads\": [ { \"vertex\": 1, \"force\": [1] } ]"), "loads[0].force: invalid length 1");
+    named("{\n  \"version\": 1,\n  \"curve\": { \"shape\": \"line\", \"from\": [0, 0], \"to\": true }\n}", "curve.to: invalid type: boolean");
+    // deep in a long list: the point, and its coordinate
+    let points: Vec<String> = (0..3000).map(|i| if i == 1234 { "[1234, \"0\"]".to_string() } else { format!("[{i}, 0]") }).collect();
+    let text = format!("{{\n  \"version\": 1,\n  \"curve\": {{ \"points\": [[0, 0], [1, 0]] }},\n  \"state\": {{ \"points\": [{}], \"theta\": [] }}\n}}", points.join(", "));
+    named(&text, "state.points[1234][1]: invalid type: string \"0\"");
+    // the scene itself: no field to name
+    let msg = named("{ \"version\": 1 }", "missing field `curve`");
+    assert!(!msg.contains("version:"), "{msg}");
+}
+
 /// An empty file, or one holding a JSON value other than an object, says
 /// what it holds and what a scene is, rather than serde_json's "EOF while
 /// parsing a value" at column 0 or "expected struct Scene".

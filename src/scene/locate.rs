@@ -102,6 +102,86 @@ pub fn locate(text: &str, path: &JsonPath) -> Option<(usize, usize)> {
     }
 }
 
+/// The path of the innermost value of `text` (valid JSON) whose text holds
+/// the byte at `offset`: where a type error serde_json reports at that
+/// offset lies (`curve.shape`, `constraints[2].vertex`). The root path when
+/// no field holds it (an error about the whole object, such as a missing
+/// field, points at its closing brace) or the text is not valid JSON.
+pub fn path_at(text: &str, offset: usize) -> JsonPath {
+    let Ok(value) = serde_json::from_str::<serde_json::Value>(text) else { return JsonPath::root() };
+    let mut path = JsonPath::root();
+    let mut at = &value;
+    // (whether the value at `path` holds the offset: it starts at or before
+    // it and ends after it)
+    let holds = |path: &JsonPath| {
+        let start = locate(text, path).and_then(|(line, column)| byte_offset(text, line, column));
+        start.map(|s| (s <= offset, s <= offset && offset < value_end(text, s)))
+    };
+    loop {
+        let next = match at {
+            serde_json::Value::Object(map) => map.iter().find_map(|(k, v)| (holds(&path.key(k)) == Some((true, true))).then(|| (path.key(k), v))),
+            serde_json::Value::Array(items) => {
+                // the last element starting at or before the offset (a long
+                // state's points: found in a logarithmic number of walks)
+                let (mut lo, mut hi) = (0, items.len());
+                while lo < hi {
+                    let mid = (lo + hi) / 2;
+                    if holds(&path.index(mid)).is_some_and(|(before, _)| before) { lo = mid + 1 } else { hi = mid }
+                }
+                lo.checked_sub(1).filter(|&i| holds(&path.index(i)) == Some((true, true))).map(|i| (path.index(i), &items[i]))
+            }
+            _ => None,
+        };
+        match next {
+            Some((p, v)) => (path, at) = (p, v),
+            None => return path,
+        }
+    }
+}
+
+/// The byte offset of a 1-based line and character column.
+fn byte_offset(text: &str, line: usize, column: usize) -> Option<usize> {
+    let start: usize = text.split_inclusive('\n').take(line.checked_sub(1)?).map(str::len).sum();
+    let line_text = text[start..].split('\n').next().unwrap_or("");
+    let within = line_text.char_indices().nth(column.checked_sub(1)?).map_or(line_text.len(), |(i, _)| i);
+    Some(start + within)
+}
+
+/// The byte just past the JSON value starting at byte `start` of `text`:
+/// past its closing bracket or quote, or the last character of a number or
+/// literal. (The text is valid JSON: brackets are matched outside strings.)
+fn value_end(text: &str, start: usize) -> usize {
+    let bytes = text.as_bytes();
+    let (mut depth, mut i, mut in_string) = (0usize, start, false);
+    while i < bytes.len() {
+        let b = bytes[i];
+        if in_string {
+            match b {
+                b'\\' => i += 1,
+                b'"' => {
+                    in_string = false;
+                    if depth == 0 {
+                        return i + 1;
+                    }
+                }
+                _ => {}
+            }
+        } else {
+            match b {
+                b'"' => in_string = true,
+                b'{' | b'[' => depth += 1,
+                // (a number or literal ends before the bracket closing its container)
+                b'}' | b']' | b',' | b' ' | b'\t' | b'\r' | b'\n' if depth == 0 => return i,
+                b'}' | b']' if depth == 1 => return i + 1,
+                b'}' | b']' => depth -= 1,
+                _ => {}
+            }
+        }
+        i += 1;
+    }
+    bytes.len()
+}
+
 struct Locate<'a>(&'a [Seg]);
 
 impl<'de> DeserializeSeed<'de> for Locate<'_> {
@@ -191,5 +271,24 @@ mod tests {
         assert_eq!(locate(TEXT, &JsonPath::parse("constraints[7]")), None);
         assert_eq!(locate(TEXT, &JsonPath::parse("nope")), None);
         assert_eq!(locate("{ broken", &JsonPath::parse("a")), None);
+    }
+
+    #[test]
+    fn finds_the_value_an_offset_lies_in() {
+        let at = |needle: &str| path_at(TEXT, TEXT.find(needle).unwrap()).to_string();
+        assert_eq!(at("12"), "constraints[1].vertex");
+        assert_eq!(at("0 }"), "constraints[0].vertex");
+        assert_eq!(at("1,"), "a");
+        // between an array's elements, in an object's braces, past a value: the container
+        assert_eq!(at("    {   \"vertex\""), "constraints");
+        assert_eq!(at("{   \"vertex\""), "constraints[1]");
+        assert_eq!(at(" }\n  ]"), "constraints[1]");
+        assert_eq!(path_at(TEXT, TEXT.len() - 1).to_string(), "");
+        // strings holding brackets and escaped quotes end at their own quote
+        let text = "{\"s\": \"a}\\\"]\", \"t\": [1, [2, 3]]}";
+        assert_eq!(path_at(text, text.find('a').unwrap()).to_string(), "s");
+        assert_eq!(path_at(text, text.find('3').unwrap()).to_string(), "t[1][1]");
+        assert_eq!(path_at(text, text.find("]]").unwrap()).to_string(), "t[1]");
+        assert_eq!(path_at("{ broken", 3).to_string(), "");
     }
 }

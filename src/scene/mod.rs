@@ -519,6 +519,12 @@ fn syntax_error(e: serde_json::Error, text: &str) -> SceneError {
     for (rust, plain) in [("expected usize", "expected a whole number, 0 or more"), ("expected u32", "expected a whole number, 0 or more"), ("expected f64", "expected a number")] {
         message = message.replace(rust, plain);
     }
+    // The field the error is in, as a build error names it (`curve.shape:`):
+    // found from the byte serde_json stopped at, in JSON that parses.
+    let path = locate::path_at(text, (line_start + at).min(text.len().saturating_sub(1)));
+    if !path.0.is_empty() {
+        message = format!("{path}: {message}");
+    }
     SceneError::Syntax {
         line: e.line(),
         column: e.column(),
