@@ -357,7 +357,7 @@ impl App {
     /// The help text: every command of the table, the `:` commands, the
     /// mouse and the legend, as section titles and (keys, what they do).
     fn help_entries() -> Vec<(String, Option<&'static str>)> {
-        let mut lines = vec![("Keys (a count before a key repeats it: 10l, 5G)".to_string(), None)];
+        let mut lines = vec![("Keys (counts: 10l moves 10 steps, 5G selects vertex 5)".to_string(), None)];
         lines.extend(COMMANDS.iter().map(|c| (keys_text(c), Some(c.help))));
         lines.push(("Command line".into(), None));
         lines.extend(LINE_COMMANDS.iter().map(|(k, h)| (k.to_string(), Some(*h))));
