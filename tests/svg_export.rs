@@ -138,6 +138,26 @@ fn export_is_deterministic_and_snapshotted() {
     insta::assert_snapshot!("bent_line_with_rest", a);
 }
 
+/// An SVG exported with the rest shape imports back as the edited curve:
+/// the rest shape, drawn first, is passed over unless asked for by id.
+#[test]
+fn an_export_with_the_rest_shape_imports_back_as_the_edited_curve() {
+    let l = loaded(
+        r#"{ "version": 1, "curve": { "shape": "line", "vertices": 5, "to": [4, 0] },
+             "state": { "points": [[0, 0], [1, 0.1], [2, 0.4], [2.9, 0.9], [3.7, 1.6]], "theta": [0, 0.2, 0.4, 0.6, 0.8] } }"#,
+    );
+    let options = ExportOptions { rest: true, smooth: false, ..ExportOptions::default() };
+    let svg = export(&l.problem, &l.state, &options);
+    assert!(svg.find("rest-curve") < svg.find("polyline-curve"), "the rest shape is drawn first");
+    let back = import(&svg, &ImportOptions::new(5)).unwrap();
+    assert_eq!(back.id.as_deref(), Some("polyline-curve"));
+    for (p, q) in back.points.iter().zip(l.state.points()) {
+        assert!((p - q).norm() < 1e-4, "{p:?} vs {q:?}");
+    }
+    let rest = import(&svg, &ImportOptions { id: Some("rest-curve".into()), ..ImportOptions::new(5) }).unwrap();
+    assert!(rest.points.iter().all(|p| p.y.abs() < 1e-9), "by id, the rest shape: {:?}", rest.points);
+}
+
 #[test]
 fn an_exported_polyline_imports_back() {
     let l = loaded(
@@ -196,4 +216,14 @@ fn flexcurve_export_writes_a_file() {
         .output()
         .unwrap();
     assert!(!bad.status.success());
+    // the SVG written over the scene it draws (through another spelling):
+    // refused, the scene kept
+    let onto = dir.join(".").join("s.json");
+    let over = std::process::Command::new(env!("CARGO_BIN_EXE_flexcurve"))
+        .args(["export", scene.to_str().unwrap(), "-o", onto.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&over.stderr);
+    assert!(!over.status.success() && err.contains("is the scene being drawn"), "{err}");
+    assert_eq!(std::fs::read_to_string(&scene).unwrap(), SQUARE);
 }

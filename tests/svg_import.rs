@@ -216,6 +216,15 @@ fn flexcurve_import_writes_a_scene_that_solves() {
         .unwrap();
     assert!(!bad.status.success());
     assert!(String::from_utf8_lossy(&bad.stderr).contains("at least 2 vertices"));
+    // the scene written over the SVG it reads: refused, the drawing kept
+    let before = std::fs::read(&file).unwrap();
+    let over = std::process::Command::new(env!("CARGO_BIN_EXE_flexcurve"))
+        .args(["import", file.to_str().unwrap(), "--vertices", "25", "-o", file.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&over.stderr);
+    assert!(!over.status.success() && err.contains("is the SVG being read"), "{err}");
+    assert_eq!(std::fs::read(&file).unwrap(), before);
 }
 
 /// An arc whose endpoints differ by a subnormal amount (found by the path

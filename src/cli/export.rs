@@ -38,6 +38,7 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> CliResult {
+    super::not_the_input(args.out.as_deref(), &args.scene, "the scene being drawn: the SVG would replace it")?;
     let (_, loaded) = super::open_scene(&args.scene)?;
     if !(args.corner_angle.is_finite() && args.corner_angle >= 0.0) {
         return Err(super::fail(

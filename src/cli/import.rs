@@ -28,6 +28,7 @@ pub struct Args {
 }
 
 pub fn run(args: &Args) -> CliResult {
+    super::not_the_input(args.out.as_deref(), &args.svg, "the SVG being read: the scene would replace it")?;
     let name = args.svg.display().to_string();
     let bytes = std::fs::read(&args.svg).map_err(|e| super::fail(format!("{name}: {e}")))?;
     let text =

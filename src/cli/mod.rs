@@ -37,6 +37,18 @@ pub fn fail(msg: impl Into<String>) -> Box<dyn std::error::Error> {
 
 pub use crate::scene::same_file;
 
+/// Refuses an output file that is the command's own input (through any
+/// spelling or link): writing it would lose the input, which `what` names
+/// (as in "--out X is the scene being drawn: ...").
+pub fn not_the_input(out: Option<&std::path::Path>, input: &std::path::Path, what: &str) -> CliResult {
+    match out {
+        Some(p) if p != std::path::Path::new("-") && input != std::path::Path::new("-") && same_file(p, input) => {
+            Err(fail(format!("--out {} is {what}; write it to another file", p.display())))
+        }
+        _ => Ok(()),
+    }
+}
+
 /// Opens a scene file (read, parse, build), its errors named by the file
 /// (a read error names it already).
 pub fn open_scene(path: &std::path::Path) -> Result<(crate::scene::Scene, crate::scene::Loaded), Box<dyn std::error::Error>> {

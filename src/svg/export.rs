@@ -303,8 +303,9 @@ pub fn export(problem: &Problem, state: &State, options: &ExportOptions) -> Stri
         layer(&mut s, "rest");
         let _ = writeln!(
             s,
-            "    <path id=\"rest-curve\" d=\"{}\" fill=\"none\" stroke=\"#9a9a9a\" stroke-width=\"{}\" \
+            "    <path id=\"{}\" d=\"{}\" fill=\"none\" stroke=\"#9a9a9a\" stroke-width=\"{}\" \
              stroke-dasharray=\"{} {}\" stroke-linejoin=\"round\"/>",
+            super::REST_ID,
             f.path(&rest_pts, closed),
             f.num(0.6 * stroke),
             f.num(3.0 * stroke),

@@ -1,5 +1,6 @@
 //! SVG path -> curve: the first `<path>` of a document (or the one with a
-//! given `id`), its first subpath, resampled to a vertex count.
+//! given `id`; the rest shape of flexcurve's own export is passed over),
+//! its first subpath, resampled to a vertex count.
 //!
 //! - XML is read by roxmltree, path data by kurbo (`BezPath::from_svg`):
 //!   lines, quadratic and cubic Beziers, and elliptical arcs (which kurbo
@@ -80,10 +81,13 @@ pub fn import(svg: &str, options: &ImportOptions) -> Result<Imported, SvgError> 
             }
             n
         }
-        None => doc
-            .descendants()
-            .find(|n| n.is_element() && n.tag_name().name() == "path")
-            .ok_or_else(|| SvgError::NotFound("the document has no <path> element".into()))?,
+        // (the first path but the rest shape flexcurve's own export draws
+        // first with `--rest`: its edited curve comes back, not the rest)
+        None => {
+            let mut paths = doc.descendants().filter(|n| n.is_element() && n.tag_name().name() == "path");
+            let first = paths.next().ok_or_else(|| SvgError::NotFound("the document has no <path> element".into()))?;
+            if first.attribute("id") == Some(crate::svg::REST_ID) { paths.next().unwrap_or(first) } else { first }
+        }
     };
     let (line, column) = {
         let p = doc.text_pos_at(node.range().start);
@@ -145,8 +149,8 @@ pub fn import(svg: &str, options: &ImportOptions) -> Result<Imported, SvgError> 
     let min = if closed { 3 } else { 2 };
     if options.vertices < min {
         return Err(SvgError::Vertices(format!(
-            "a {} curve needs at least {min} vertices, asked for {}",
-            if closed { "closed" } else { "open" },
+            "{} curve needs at least {min} vertices, asked for {}",
+            if closed { "a closed" } else { "an open" },
             options.vertices
         )));
     }

@@ -12,6 +12,10 @@ pub use import::{ImportOptions, Imported, import};
 
 use crate::scene::{CurveSpec, Scene};
 
+/// The id of the rest shape's path in an exported SVG (`--rest`), which
+/// [`import`] passes over unless asked for it by id.
+pub const REST_ID: &str = "rest-curve";
+
 /// Why an SVG could not be read.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum SvgError {
