@@ -205,6 +205,13 @@ fn too_few_vertices() {
     );
 }
 
+/// Two neighbours held at one point: refused, naming the constraint.
+#[test]
+fn neighbours_held_at_one_point() {
+    let text = scene("  \"constraints\": [\n    { \"vertex\": 1, \"position\": [1, 1] },\n    { \"vertex\": 2, \"position\": [1, 1] }\n  ]");
+    check(&text, &["constraints[1]", "vertices 1 and 2 at the same point"], "{ \"vertex\": 2");
+}
+
 #[test]
 fn vertex_indices_out_of_range() {
     let text = scene(

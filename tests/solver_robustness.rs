@@ -257,6 +257,29 @@ fn failures_are_values() {
     c.set(3, Dof::Y, f64::NAN);
     assert!(matches!(solver.solve(step(&rest, &c)), Err(SolveError::Invalid(ModelError::NonFinite { .. }))));
 
+    // two neighbours held at one point: the segment between them would
+    // shrink to nothing (found by a newcomer: the solve "converged" on a
+    // state that no later solve accepts); not two vertices apart, and on
+    // a closed curve the last and the first are neighbours too
+    let mut c = Constraints::new();
+    for v in [3, 4] {
+        c.set(v, Dof::X, 2.5);
+        c.set(v, Dof::Y, 0.0);
+    }
+    assert!(matches!(solver.solve(step(&rest, &c)), Err(SolveError::Invalid(ModelError::CoincidentConstraints { from: 3, to: 4 }))));
+    c.remove(4, Dof::X);
+    c.set(5, Dof::X, 2.5);
+    c.set(5, Dof::Y, 0.0);
+    assert!(solver.solve(step(&rest, &c)).is_ok(), "vertices 3 and 5 are not joined");
+    let ring = Curve::new((0..6).map(|i| Point::new((i as f64).cos(), (i as f64).sin())).collect(), true).unwrap();
+    let mut c = Constraints::new();
+    for v in [0, 5] {
+        c.set(v, Dof::X, 1.0);
+        c.set(v, Dof::Y, 1.0);
+    }
+    let mut on_ring = Solver::new(&ring, &Material::default(), ModelKind::Nonlinear).unwrap();
+    assert!(matches!(on_ring.solve(step(&State::rest(&ring), &c)), Err(SolveError::Invalid(ModelError::CoincidentConstraints { from: 0, to: 5 }))));
+
     solver.options = SolverOptions { max_iterations: 1, max_substeps: 3, ..SolverOptions::default() };
     let mut c = Constraints::new();
     clamp(&mut c, &curve, 0);

@@ -13,6 +13,8 @@ pub enum ModelError {
     OverflowingSegment { segment: usize, from: usize, to: usize },
     #[error("the state puts vertices {from} and {to} at the same point: their element's chord has zero length, its turn and forces are undefined; move one of them")]
     CoincidentState { from: usize, to: usize },
+    #[error("the constraints hold vertices {from} and {to} at the same point: the segment joining them cannot shrink to nothing; move one of them")]
+    CoincidentConstraints { from: usize, to: usize },
     /// A coordinate or rotation so large that its rounding (a few `eps`
     /// of it) is not small against what it must resolve.
     #[error("{what} is {value:e}: beyond ±{limit:.1e} {why}")]

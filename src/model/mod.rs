@@ -374,6 +374,20 @@ impl Constraints {
         self.items.len()
     }
 
+    /// The first two vertices joined by a segment (on a curve of `count`
+    /// vertices, `closed` or not) whose positions are both prescribed at the
+    /// same point: the segment would have to shrink to nothing, its turn and
+    /// forces undefined.
+    pub fn coincident_neighbours(&self, count: usize, closed: bool) -> Option<(usize, usize)> {
+        let at = |v: usize| Some((self.get(v, Dof::X)?, self.get(v, Dof::Y)?));
+        // (sorted by vertex: each held vertex against the next one)
+        let held: Vec<usize> = self.items.iter().filter(|c| c.dof == Dof::X && c.vertex < count).map(|c| c.vertex).collect();
+        held.iter().find_map(|&a| {
+            let b = if a + 1 < count { a + 1 } else if closed && count > 2 { 0 } else { return None };
+            (at(a).is_some() && at(a) == at(b)).then_some(if b == 0 { (b, a) } else { (a, b) })
+        })
+    }
+
     pub fn is_empty(&self) -> bool {
         self.items.is_empty()
     }

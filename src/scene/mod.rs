@@ -759,6 +759,11 @@ impl Scene {
                 })?;
             }
         }
+        if let Some((a, b)) = constraints.coincident_neighbours(count, curve.is_closed()) {
+            // (named by the later of the constraints that hold the two)
+            let i = self.constraints.iter().rposition(|c| c.vertex == a || c.vertex == b).unwrap_or(0);
+            return Err(SceneError::at(root.key("constraints").index(i), ModelError::CoincidentConstraints { from: a, to: b }.to_string()));
+        }
 
         let mut loads = Vec::with_capacity(self.loads.len());
         for (i, l) in self.loads.iter().enumerate() {

@@ -938,6 +938,9 @@ impl Solver {
         if let Some(&(a, b)) = self.pairs.iter().find(|&&(a, b)| step.from.point(a) == step.from.point(b)) {
             return Err(ModelError::CoincidentState { from: a, to: b }.into());
         }
+        if let Some((a, b)) = step.constraints.coincident_neighbours(n, self.krel.corner.is_some()) {
+            return Err(ModelError::CoincidentConstraints { from: a, to: b }.into());
+        }
         load_vector_into(n, step.from_loads, f0)?;
         // (each solve searches its shifts afresh: its result depends on its
         // own start, not on earlier solves)
