@@ -237,3 +237,21 @@ fn a_mistyped_subcommand_is_named_with_the_one_meant() {
     let (code, err) = run(&["bend"]);
     assert!(code == Some(1) && err.contains("the editor needs a terminal"), "{err}");
 }
+
+/// A top-level field that looks like a misspelt one of the format is kept
+/// (unknown top-level fields are a tool's own data) but warned of on
+/// standard error, naming the field meant; the solve goes on, the
+/// constraints it would have held missing. Tools' own names are not.
+#[test]
+fn a_misspelt_top_level_field_is_warned_of() {
+    let text = r#"{ "version": 1, "curve": { "shape": "line", "vertices": 5, "to": [4, 0] },
+        "constraint": [ { "vertex": 0, "fix": ["x", "y", "theta"] } ], "Modle": "linear",
+        "title": "a rod", "source": { "svg": "a.svg" }, "notes": "kept" }"#;
+    let (ok, out, err) = solve("misspelt.json", text.as_bytes());
+    assert!(ok, "{err}");
+    assert!(err.contains("`constraint` is not a field flexcurve reads") && err.contains("did you mean `constraints`?"), "{err}");
+    assert!(err.contains("`Modle`") && err.contains("did you mean `model`?"), "{err}");
+    assert_eq!(err.lines().filter(|l| l.starts_with("warning:")).count(), 2, "{err}");
+    let result = Scene::parse(&out).unwrap();
+    assert!(result.extra.contains_key("constraint") && result.extra.contains_key("title"), "kept as written");
+}

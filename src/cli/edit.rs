@@ -73,10 +73,14 @@ pub fn run(args: &Args) -> CliResult {
         None => false,
     };
     let scene = match &args.scene {
-        Some(p) if !new_file => super::open_scene(p)?.0,
+        Some(p) if !new_file => super::open_scene_quietly(p)?.0,
         _ => app::default_scene(),
     };
+    let misspelt = super::near_miss_warnings(&scene);
     let mut app = App::new(scene, args.scene.clone())?;
+    if let Some(w) = misspelt.first() {
+        app.message = Some(app::Message { text: format!("warning: {w}"), error: false });
+    }
     if new_file {
         let asked = args.near_subcommand.as_ref().map_or(String::new(), |c| format!(" (did you mean `flexcurve {c}`?)"));
         app.message = Some(app::Message { text: format!("new file: the built-in scene; :w writes it{asked}"), error: false });

@@ -50,10 +50,30 @@ pub fn not_the_input(out: Option<&std::path::Path>, input: &std::path::Path, wha
 }
 
 /// Opens a scene file (read, parse, build), its errors named by the file
-/// (a read error names it already).
+/// (a read error names it already), and warns on standard error of
+/// top-level fields that look like misspelt ones (see [`near_miss_warnings`]).
 pub fn open_scene(path: &std::path::Path) -> Result<(crate::scene::Scene, crate::scene::Loaded), Box<dyn std::error::Error>> {
+    let (scene, loaded) = open_scene_quietly(path)?;
+    for w in near_miss_warnings(&scene) {
+        eprintln!("warning: {}: {w}", path.display());
+    }
+    Ok((scene, loaded))
+}
+
+/// [`open_scene`] without the warnings (the editor shows them itself).
+pub fn open_scene_quietly(path: &std::path::Path) -> Result<(crate::scene::Scene, crate::scene::Loaded), Box<dyn std::error::Error>> {
     crate::scene::Scene::open(path).map_err(|e| match e {
         crate::scene::SceneError::Io { .. } => fail(e.to_string()),
         e => fail(format!("{}: {e}", path.display())),
     })
+}
+
+/// What to say of each top-level field that looks like a misspelt one
+/// ([`crate::scene::Scene::near_misses`]): kept, not read.
+pub fn near_miss_warnings(scene: &crate::scene::Scene) -> Vec<String> {
+    scene
+        .near_misses()
+        .into_iter()
+        .map(|(key, field)| format!("`{key}` is not a field flexcurve reads (kept as it is, unused): did you mean `{field}`?"))
+        .collect()
 }

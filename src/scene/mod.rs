@@ -598,6 +598,23 @@ impl Scene {
         Scene::read(utf8(&bytes)?)
     }
 
+    /// The top-level fields kept unread that look like a misspelt field of
+    /// the format (`constraint`, `modle`, `Loads`), each with the field it
+    /// resembles: a scene keeps fields it does not know, so such a typo
+    /// would drop constraints or loads without a word.
+    pub fn near_misses(&self) -> Vec<(String, &'static str)> {
+        const FIELDS: [&str; 8] = ["version", "curve", "material", "model", "constraints", "loads", "state", "report"];
+        self.extra
+            .keys()
+            .filter_map(|k| {
+                let lower = k.to_lowercase();
+                // (one edit for short names, where two reach unrelated words)
+                let near = |f: &str| lower == f || strsim::damerau_levenshtein(&lower, f) <= if f.len() <= 5 { 1 } else { 2 };
+                FIELDS.into_iter().find(|f| near(f)).map(|f| (k.clone(), f))
+            })
+            .collect()
+    }
+
     /// Pretty, compact JSON (see [`format`]), fields in a fixed order, ending
     /// with a newline. The same scene always gives the same bytes.
     pub fn to_json(&self) -> String {
