@@ -60,6 +60,29 @@ fn screen_prints_the_final_screen_at_the_given_size() {
     assert!(screen.contains("timoshenko"), "{screen}");
 }
 
+/// `--snapshots DIR` writes each `@snapshot NAME` screen to DIR/NAME.txt,
+/// the library's frames exactly, making the directory; a script without
+/// snapshots writes none and says so.
+#[test]
+fn snapshots_are_written_to_a_directory() {
+    let dir = tmp("snaps").join("made");
+    let _ = std::fs::remove_dir_all(&dir);
+    let script = "@snapshot start\n5k\n@snapshot lifted\n";
+    let keys = tmp("snaps.keys");
+    std::fs::write(&keys, script).unwrap();
+    ok(bin().args(["play", SCENE]).arg(&keys).arg("--snapshots").arg(&dir).args(["--out", "-", "--size", "60x20"]).output().unwrap());
+    let lib = playback::run(Scene::load(Path::new(SCENE)).unwrap(), script, (60, 20)).unwrap();
+    assert_eq!(lib.frames.len(), 2);
+    for (name, screen) in &lib.frames {
+        assert_eq!(&std::fs::read_to_string(dir.join(format!("{name}.txt"))).unwrap(), screen, "{name}");
+    }
+    assert_ne!(lib.frames[0].1, lib.frames[1].1, "two different screens");
+    let none = tmp("none.keys");
+    std::fs::write(&none, "5k\n").unwrap();
+    let out = ok(bin().args(["play", SCENE]).arg(&none).arg("--snapshots").arg(tmp("empty")).args(["--out", "-"]).output().unwrap());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("takes no @snapshot"));
+}
+
 #[test]
 fn without_out_or_screen_the_scene_goes_to_standard_output() {
     let out = ok(bin().args(["play", SCENE, KEYS]).output().unwrap());

@@ -1,5 +1,5 @@
 //! `flexcurve play SCENE.json KEYS [--size 80x24] [--out RESULT.json]
-//! [--svg OUT.svg] [--screen] [--timeout SECONDS] [--strict] [--progress | --no-progress]`: replays a key script on a scene, headless,
+//! [--svg OUT.svg] [--screen] [--snapshots DIR] [--timeout SECONDS] [--strict] [--progress | --no-progress]`: replays a key script on a scene, headless,
 //! through the editor's own run loop (see [`crate::playback`]).
 //!
 //! Outputs: the final scene (the core's result format, with `state` and
@@ -43,6 +43,10 @@ pub struct Args {
     /// Print the final screen as text on standard output.
     #[arg(long)]
     pub screen: bool,
+    /// Write each `@snapshot NAME` screen as text to DIR/NAME.txt (the
+    /// directory is made if missing).
+    #[arg(long, value_name = "DIR")]
+    pub snapshots: Option<PathBuf>,
     /// Stop after this many seconds: the solve under way is cancelled and
     /// play fails, naming the key it stopped at (or the scene's first
     /// solve), with nothing written.
@@ -246,6 +250,15 @@ pub fn run(args: &Args) -> CliResult {
         }
         None => None,
     };
+    if let Some(dir) = &args.snapshots {
+        std::fs::create_dir_all(dir).map_err(|e| fail(format!("--snapshots {}: {e}", dir.display())))?;
+        for (name, screen) in &out.frames {
+            crate::scene::write_atomic(&dir.join(format!("{name}.txt")), screen.as_bytes())?;
+        }
+        if out.frames.is_empty() {
+            eprintln!("note: {} takes no @snapshot: --snapshots wrote nothing", args.keys.display());
+        }
+    }
     if let (Some(path), Some(svg)) = (&args.svg, &svg) {
         super::output(Some(path), svg)?;
     }
