@@ -354,6 +354,26 @@ fn mouse_press_selects_and_drag_moves() {
     assert_eq!(a.state(), default_app().state());
 }
 
+/// A press too far from every vertex to grab one selects the nearest; a
+/// drag then moves nothing and says why (it was dropped without a word).
+#[test]
+fn a_drag_after_a_press_too_far_to_grab_says_why_nothing_moves() {
+    let mut a = default_app();
+    drive(&mut a, vec![]);
+    let vp = a.viewport().unwrap();
+    let (col, row) = vp.world_to_cell(a.state().point(20)).unwrap();
+    let far = row.checked_sub(6).unwrap_or(row + 6);
+    let before = a.state().clone();
+    drive(&mut a, vec![mouse(MouseEventKind::Down(MouseButton::Left), col, far)]);
+    assert_eq!(a.selected(), 20);
+    assert!(a.message().is_none_or(|m| !m.text.contains("too far")), "a press alone says nothing");
+    drive(&mut a, vec![mouse(MouseEventKind::Drag(MouseButton::Left), col + 2, far), mouse(MouseEventKind::Up(MouseButton::Left), col + 2, far)]);
+    assert_eq!(a.state(), &before, "nothing moved");
+    let m = a.message().expect("a message");
+    assert!(!m.error && m.text.contains("vertex 20 is selected but was too far"), "{m:?}");
+    assert_eq!(a.history_len(), (0, 0));
+}
+
 #[test]
 fn recording_keeps_every_counted_event() {
     let mut a = default_app();

@@ -81,7 +81,7 @@ pub const LINE_COMMANDS: &[(&str, &str)] = &[
 /// What the mouse does.
 pub const MOUSE: &[(&str, &str)] = &[
     ("left press", "select the nearest vertex"),
-    ("left drag", "drag the vertex under the pointer (a prescribed position)"),
+    ("left drag", "drag the vertex within 3 cells of the press (a prescribed position)"),
     ("wheel", "zoom in / out at the pointer"),
 ];
 

@@ -155,6 +155,9 @@ pub struct App {
     pub(crate) image_error: Option<String>,
     pub(crate) quit: bool,
     pub(crate) drag: Option<Drag>,
+    /// The vertex a press selected too far from it to grab it, until the
+    /// button is released (a drag then says why nothing moves).
+    pub(crate) far_press: Option<usize>,
     pub(crate) busy: bool,
     pub(crate) show_timing: bool,
     pub(crate) monochrome: bool,
@@ -271,6 +274,7 @@ impl App {
             image_error,
             quit: false,
             drag: None,
+            far_press: None,
             busy: false,
             show_timing: false,
             monochrome: false,

@@ -561,6 +561,7 @@ impl App {
 
     fn mouse_press(&mut self, col: u16, row: u16) {
         self.drag = None;
+        self.far_press = None;
         let Some(vp) = self.viewport() else { return };
         let a = vp.area;
         if col < a.x || row < a.y || col >= a.x + a.width || row >= a.y + a.height {
@@ -570,12 +571,18 @@ impl App {
             self.selected = v;
             if dist <= GRAB_CELLS {
                 self.drag = Some(Drag { vertex: v, before: self.snapshot(&format!("drag vertex {v}")), moved: false });
+            } else {
+                self.far_press = Some(v);
             }
         }
     }
 
     fn mouse_drag(&mut self, col: u16, row: u16) {
         let Some(vp) = self.viewport() else { return };
+        if let Some(v) = self.far_press.take() {
+            // (said once a press: the selection changed, the curve did not)
+            self.info(format!("vertex {v} is selected but was too far from the press to drag (over {GRAB_CELLS} cells): press on it to drag it"));
+        }
         let Some(drag) = &self.drag else { return };
         let v = drag.vertex;
         let to = vp.cell_to_world(col, row);
@@ -587,6 +594,7 @@ impl App {
     }
 
     fn mouse_release(&mut self) {
+        self.far_press = None;
         if let Some(d) = self.drag.take()
             && d.moved
         {
