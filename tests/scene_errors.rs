@@ -143,6 +143,23 @@ fn reading_errors_name_the_field() {
     // the scene itself: no field to name
     let msg = named("{ \"version\": 1 }", "missing field `curve`");
     assert!(!msg.contains("version:"), "{msg}");
+    // a value of the wrong type is pointed at where it starts (serde_json
+    // points at the last character it read), as errors after reading are
+    let text = "{\n  \"version\": 1,\n  \"curve\": { \"shape\": \"line\", \"vertices\": \"11\", \"to\": [1, 0] }\n}";
+    let msg = named(text, "curve.vertices: invalid type: string \"11\"");
+    assert!(msg.contains("write numbers without quotes") && !msg.contains("NaN"), "{msg}");
+    assert_eq!(read_err(text).position(), Some(position_of(text, "\"11\"")));
+    let text = "{\n  \"version\": 1,\n  \"curve\": { \"shape\": \"heart\", \"vertices\": 8 }\n}";
+    assert_eq!(read_err(text).position(), Some(position_of(text, "\"heart\"")));
+    // (Rust's word for a list)
+    named(&scene("  \"constraints\": [ { \"vertex\": 1, \"fix\": \"x\" } ]"), "constraints[0].fix: invalid type: string \"x\", expected a list, [...]");
+    // a field missing after reading: at the object that lacks it
+    let text = "{\n  \"version\": 1,\n  \"curve\": { \"shape\": \"line\", \"vertices\": 5 }\n}";
+    let e = read_err(text);
+    assert!(e.to_string().contains("curve.to"), "{e}");
+    assert_eq!(e.position(), Some(position_of(text, "{ \"shape\"")), "{e}");
+    // a file holding a list: column 1, not 0
+    assert_eq!(read_err("[]").position(), Some((1, 1)));
 }
 
 /// An empty file, or one holding a JSON value other than an object, says

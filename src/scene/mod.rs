@@ -98,7 +98,12 @@ impl SceneError {
                 position: None,
                 message,
             } => {
-                let position = locate(text, &JsonPath::parse(&path));
+                // (a missing field, `curve.to`, at the object that lacks it)
+                let mut at = JsonPath::parse(&path);
+                let mut position = locate(text, &at);
+                while position.is_none() && at.0.pop().is_some() && !at.0.is_empty() {
+                    position = locate(text, &at);
+                }
                 SceneError::At {
                     path,
                     position,
@@ -507,6 +512,8 @@ fn syntax_error(e: serde_json::Error, text: &str) -> SceneError {
         message.push_str(": numbers must be finite, and this one overflows to infinity");
     } else if message.contains("invalid type: string") && message.contains("expected f64") {
         message.push_str(": write numbers without quotes (JSON has no NaN or Infinity)");
+    } else if message.contains("invalid type: string") && (message.contains("expected usize") || message.contains("expected u32")) {
+        message.push_str(": write numbers without quotes");
     } else if message.contains("invalid type: floating point") && message.contains("usize") {
         message.push_str(": vertex indices and counts are whole numbers");
     } else if message.contains("invalid value: integer") && message.contains("usize") {
@@ -516,18 +523,32 @@ fn syntax_error(e: serde_json::Error, text: &str) -> SceneError {
         message = "a third number: a point, position or force is a pair, [x, y]".into();
     }
     // (Rust's names of number types mean nothing to a user)
-    for (rust, plain) in [("expected usize", "expected a whole number, 0 or more"), ("expected u32", "expected a whole number, 0 or more"), ("expected f64", "expected a number")] {
+    for (rust, plain) in [
+        ("expected usize", "expected a whole number, 0 or more"),
+        ("expected u32", "expected a whole number, 0 or more"),
+        ("expected f64", "expected a number"),
+        ("expected a sequence", "expected a list, [...]"),
+    ] {
         message = message.replace(rust, plain);
     }
     // The field the error is in, as a build error names it (`curve.shape:`):
     // found from the byte serde_json stopped at, in JSON that parses.
     let path = locate::path_at(text, (line_start + at).min(text.len().saturating_sub(1)));
+    // (serde_json points at the last character it read, column 0 before
+    // the first; a value of the wrong type is pointed at where it starts,
+    // as a build error's is, an unknown or missing field where serde_json
+    // read its name or the object's end)
+    let mut position = (e.line(), e.column().max(1));
     if !path.0.is_empty() {
+        let about_the_value = !message.starts_with("unknown field") && !message.starts_with("missing field");
+        if about_the_value && let Some(start) = locate(text, &path) {
+            position = start;
+        }
         message = format!("{path}: {message}");
     }
     SceneError::Syntax {
-        line: e.line(),
-        column: e.column(),
+        line: position.0,
+        column: position.1,
         message,
     }
 }
