@@ -320,6 +320,11 @@ fn strict_play_fails_on_the_errors_the_editor_showed() {
     let lib = flexcurve::playback::run(flexcurve::app::default_scene(), "l :frob<CR> 2l", (80, 24)).unwrap();
     assert_eq!(lib.errors.len(), 1, "{:?}", lib.errors);
     assert_eq!(lib.opening_error, None);
+    // keys dropped while the terminal was too small: one error for the stretch
+    let lib = flexcurve::playback::run(flexcurve::app::default_scene(), "l\n@resize 20 5\nlll\n@resize 80 24\nk\n", (80, 24)).unwrap();
+    assert_eq!(lib.errors.len(), 1, "{:?}", lib.errors);
+    assert!(lib.errors[0].1.contains("keys ignored while the terminal was too small"), "{:?}", lib.errors);
+    assert_eq!(lib.errors[0].0.line, 3, "at the first key dropped");
 }
 
 /// An error the editor shows as it opens the scene (here a background

@@ -310,11 +310,18 @@ impl App {
         if self.too_small.get() && !matches!(event, Event::Resize(..)) {
             // (nothing shows what a key would do: only q, which the screen
             // offers when nothing is unsaved)
-            if let Event::Key(k) = event
-                && k.code == crossterm::event::KeyCode::Char('q')
-                && !self.is_dirty()
-            {
-                self.quit = true;
+            if let Event::Key(k) = event {
+                if k.code == crossterm::event::KeyCode::Char('q') && !self.is_dirty() {
+                    self.quit = true;
+                } else {
+                    // An error, shown once the screen is large enough, and
+                    // counted once a stretch of ignored keys (`play
+                    // --strict` lists it: a script's keys were dropped).
+                    let text = format!("keys ignored while the terminal was too small (it needs {}x{})", view::MIN_WIDTH, view::MIN_HEIGHT);
+                    if self.message.as_ref().is_none_or(|m| m.text != text) {
+                        self.fail(text);
+                    }
+                }
             }
             return;
         }
