@@ -374,6 +374,18 @@ fn a_drag_after_a_press_too_far_to_grab_says_why_nothing_moves() {
     assert_eq!(a.history_len(), (0, 0));
 }
 
+/// A moment on a vertex whose rotation is held bends nothing; the status
+/// line says the support takes it.
+#[test]
+fn a_moment_on_a_held_rotation_says_the_support_takes_it() {
+    let mut a = default_app();
+    drive(&mut a, keys("gm"));
+    let m = a.message().expect("a message");
+    assert!(!m.error && m.text.contains("its rotation is held"), "{m:?}");
+    drive(&mut a, keys("Gm"));
+    assert!(a.message().is_none_or(|m| !m.text.contains("rotation is held")), "{:?}", a.message());
+}
+
 #[test]
 fn recording_keeps_every_counted_event() {
     let mut a = default_app();

@@ -255,3 +255,18 @@ fn a_misspelt_top_level_field_is_warned_of() {
     let result = Scene::parse(&out).unwrap();
     assert!(result.extra.contains_key("constraint") && result.extra.contains_key("title"), "kept as written");
 }
+
+/// A load on held dofs only (a force where the position is prescribed, a
+/// moment where the rotation is) bends nothing: the solve says so on
+/// standard error, naming the load; a load with a free part is not named.
+#[test]
+fn a_load_the_supports_take_is_warned_of() {
+    let text = r#"{ "version": 1, "curve": { "shape": "line", "vertices": 5, "to": [4, 0] },
+        "constraints": [ { "vertex": 0, "fix": ["x", "y", "theta"] }, { "vertex": 2, "position": [2, 0] }, { "vertex": 3, "x": 3 } ],
+        "loads": [ { "vertex": 2, "force": [0, -1] }, { "vertex": 0, "moment": 1 }, { "vertex": 3, "force": [1, 1] }, { "vertex": 3, "force": [1, 0] } ] }"#;
+    let (ok, _, err) = solve("idle.json", text.as_bytes());
+    assert!(ok, "{err}");
+    let named: Vec<&str> = err.lines().filter(|l| l.contains("the support takes it")).collect();
+    assert_eq!(named.len(), 3, "{err}");
+    assert!(named[0].contains("loads[0] acts on vertex 2") && named[1].contains("loads[1] acts on vertex 0") && named[2].contains("loads[3]"), "{err}");
+}

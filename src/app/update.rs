@@ -513,7 +513,10 @@ impl App {
             None => e.loads.push(Load { vertex: v, force: Vector::zeros(), moment }),
         }
         e.loads.retain(|l| l.moment.abs() > 1e-12 * moment.abs() || l.force != Vector::zeros());
-        self.apply_edit(e, &format!("moment on vertex {v}"));
+        let held = e.constraints.is_set(v, Dof::Theta);
+        if self.apply_edit(e, &format!("moment on vertex {v}")) && held {
+            self.info(format!("moment on vertex {v}: its rotation is held, so the support takes the moment (t unpins it)"));
+        }
         self.keep_in_view();
     }
 

@@ -76,7 +76,10 @@ pub fn run(args: &Args) -> CliResult {
         Some(p) if !new_file => super::open_scene_quietly(p)?.0,
         _ => app::default_scene(),
     };
-    let misspelt = super::near_miss_warnings(&scene);
+    let misspelt: Vec<String> = match scene.build() {
+        Ok(loaded) => super::near_miss_warnings(&scene).into_iter().chain(super::idle_load_warnings(&loaded.problem)).collect(),
+        Err(_) => super::near_miss_warnings(&scene),
+    };
     let mut app = App::new(scene, args.scene.clone())?;
     if let Some(w) = misspelt.first() {
         app.message = Some(app::Message { text: format!("warning: {w}"), error: false });

@@ -54,10 +54,20 @@ pub fn not_the_input(out: Option<&std::path::Path>, input: &std::path::Path, wha
 /// top-level fields that look like misspelt ones (see [`near_miss_warnings`]).
 pub fn open_scene(path: &std::path::Path) -> Result<(crate::scene::Scene, crate::scene::Loaded), Box<dyn std::error::Error>> {
     let (scene, loaded) = open_scene_quietly(path)?;
-    for w in near_miss_warnings(&scene) {
+    for w in near_miss_warnings(&scene).into_iter().chain(idle_load_warnings(&loaded.problem)) {
         eprintln!("warning: {}: {w}", path.display());
     }
     Ok((scene, loaded))
+}
+
+/// What to say of each load that acts on held dofs only
+/// ([`crate::model::Problem::loads_on_held_dofs`]).
+pub fn idle_load_warnings(problem: &crate::model::Problem) -> Vec<String> {
+    problem
+        .loads_on_held_dofs()
+        .into_iter()
+        .map(|i| format!("loads[{i}] acts on vertex {} where the constraints hold it: the support takes it, it bends nothing", problem.loads[i].vertex))
+        .collect()
 }
 
 /// [`open_scene`] without the warnings (the editor shows them itself).

@@ -431,6 +431,20 @@ pub struct Problem {
 }
 
 impl Problem {
+    /// The indices of the loads that act on held dofs only (a force on a
+    /// vertex whose position is prescribed, a moment where the rotation is):
+    /// the supports take them, and they bend nothing.
+    pub fn loads_on_held_dofs(&self) -> Vec<usize> {
+        let held = |v: usize, dof: Dof, value: f64| value == 0.0 || self.constraints.is_set(v, dof);
+        (0..self.loads.len())
+            .filter(|&i| {
+                let l = &self.loads[i];
+                let any = l.force.x != 0.0 || l.force.y != 0.0 || l.moment != 0.0;
+                any && held(l.vertex, Dof::X, l.force.x) && held(l.vertex, Dof::Y, l.force.y) && held(l.vertex, Dof::Theta, l.moment)
+            })
+            .collect()
+    }
+
     pub fn new(curve: Curve) -> Self {
         Problem {
             curve,
