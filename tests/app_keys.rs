@@ -384,6 +384,10 @@ fn a_moment_on_a_held_rotation_says_the_support_takes_it() {
     assert!(!m.error && m.text.contains("its rotation is held"), "{m:?}");
     drive(&mut a, keys("Gm"));
     assert!(a.message().is_none_or(|m| !m.text.contains("rotation is held")), "{:?}", a.message());
+    // a moment taken back (m, then M) leaves no load to speak of
+    let mut a = default_app();
+    drive(&mut a, keys("gmM"));
+    assert!(a.message().is_none_or(|m| !m.text.contains("rotation is held")), "{:?}", a.message());
 }
 
 #[test]

@@ -77,6 +77,12 @@ fn snapshots_are_written_to_a_directory() {
         assert_eq!(&std::fs::read_to_string(dir.join(format!("{name}.txt"))).unwrap(), screen, "{name}");
     }
     assert_ne!(lib.frames[0].1, lib.frames[1].1, "two different screens");
+    // a snapshot named as an input is refused, nothing written
+    let clash = tmp("start.txt");
+    std::fs::write(&clash, "@snapshot start\n5k\n").unwrap();
+    let out = bin().args(["play", SCENE]).arg(&clash).arg("--snapshots").arg(clash.parent().unwrap()).args(["--out", "-"]).output().unwrap();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--snapshots would write"), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read_to_string(&clash).unwrap(), "@snapshot start\n5k\n");
     let none = tmp("none.keys");
     std::fs::write(&none, "5k\n").unwrap();
     let out = ok(bin().args(["play", SCENE]).arg(&none).arg("--snapshots").arg(tmp("empty")).args(["--out", "-"]).output().unwrap());
@@ -320,11 +326,15 @@ fn strict_play_fails_on_the_errors_the_editor_showed() {
     let lib = flexcurve::playback::run(flexcurve::app::default_scene(), "l :frob<CR> 2l", (80, 24)).unwrap();
     assert_eq!(lib.errors.len(), 1, "{:?}", lib.errors);
     assert_eq!(lib.opening_error, None);
-    // keys dropped while the terminal was too small: one error for the stretch
+    // keys dropped while the terminal was too small: one error a stretch
+    // (between resizes), a mouse press too
     let lib = flexcurve::playback::run(flexcurve::app::default_scene(), "l\n@resize 20 5\nlll\n@resize 80 24\nk\n", (80, 24)).unwrap();
     assert_eq!(lib.errors.len(), 1, "{:?}", lib.errors);
     assert!(lib.errors[0].1.contains("keys ignored while the terminal was too small"), "{:?}", lib.errors);
     assert_eq!(lib.errors[0].0.line, 3, "at the first key dropped");
+    let twice = "@resize 20 5\nl\n@resize 80 24\n@resize 20 5\nl\n@resize 25 5\n@mouse down 3 3\n@resize 80 24\n";
+    let lib = flexcurve::playback::run(flexcurve::app::default_scene(), twice, (80, 24)).unwrap();
+    assert_eq!(lib.errors.iter().map(|(at, _)| at.line).collect::<Vec<_>>(), vec![2, 5, 7], "{:?}", lib.errors);
 }
 
 /// An error the editor shows as it opens the scene (here a background

@@ -254,6 +254,14 @@ fn a_misspelt_top_level_field_is_warned_of() {
     assert_eq!(err.lines().filter(|l| l.starts_with("warning:")).count(), 2, "{err}");
     let result = Scene::parse(&out).unwrap();
     assert!(result.extra.contains_key("constraint") && result.extra.contains_key("title"), "kept as written");
+    // near misses and words a tool may use (in the library: no file needed)
+    let with = |key: &str| Scene::parse(&format!("{{ \"version\": 1, \"curve\": {{ \"points\": [[0, 0], [1, 0]] }}, \"{key}\": 1 }}")).unwrap().near_misses();
+    for (key, meant) in [("Loads", "loads"), ("load", "loads"), ("modle", "model"), ("materail", "material"), ("versoin", "version"), ("constrains", "constraints"), ("CURVE", "curve")] {
+        assert_eq!(with(key), vec![(key.to_string(), meant)], "{key}");
+    }
+    for key in ["mode", "modal", "modes", "stats", "repo", "export", "import", "session", "person", "vision", "title", "source", "notes", "curves2"] {
+        assert_eq!(with(key), vec![], "{key}");
+    }
 }
 
 /// A load on held dofs only (a force where the position is prescribed, a

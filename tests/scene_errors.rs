@@ -160,6 +160,28 @@ fn reading_errors_name_the_field() {
     assert_eq!(e.position(), Some(position_of(text, "{ \"shape\"")), "{e}");
     // a file holding a list: column 1, not 0
     assert_eq!(read_err("[]").position(), Some((1, 1)));
+    // a list or an object where a number or a pair goes (serde_json stops
+    // before it): the value, not its container
+    let text = "{\n  \"version\": 1,\n  \"curve\": {\n    \"shape\": \"circle\",\n    \"vertices\": 8,\n    \"radius\": [10]\n  }\n}";
+    named(text, "curve.radius: invalid type: sequence");
+    assert_eq!(read_err(text).position(), Some(position_of(text, "[10]")));
+    let text = scene("  \"constraints\": [ { \"vertex\": 1, \"position\": {\"x\": 0, \"y\": 0} } ]");
+    named(&text, "constraints[0].position: invalid type: map");
+    assert_eq!(read_err(&text).position(), Some(position_of(&text, "{\"x\"")));
+    // text of several bytes a character before the error, on its line, and
+    // CRLF line breaks: columns in characters, the field still found
+    for title in ["日本語の橋梁", "Brücke"] {
+        let text = format!("{{\"title\": \"{title}\", \"version\": 1, \"curve\": {{\"shape\": \"line\", \"vertices\": \"41\", \"to\": [40, 0]}}}}");
+        named(&text, "curve.vertices: invalid type: string \"41\"");
+        assert_eq!(read_err(&text).position(), Some(position_of(&text, "\"41\"")), "{title}");
+        let text = format!("{{\"title\": \"{title}\", \"version\": 1, \"curve\": {{ \"points\": [[0, 0], [1, 0]] }}, \"constraints\": [{{\"vertex\": 9, \"fix\": [\"x\"]}}]}}");
+        let e = read_err(&text);
+        assert!(e.to_string().contains("constraints[0].vertex"), "{e}");
+        assert_eq!(e.position(), Some(position_of(&text, "9, \"fix\"")), "{title}: a build error's column in characters too");
+    }
+    let text = "{\r\n  \"version\": 1,\r\n  \"curve\": { \"shape\": \"heart\", \"vertices\": 8 }\r\n}\r\n";
+    named(text, "curve.shape: unknown variant");
+    assert_eq!(read_err(text).position(), Some(position_of(text, "\"heart\"")));
 }
 
 /// An empty file, or one holding a JSON value other than an object, says
@@ -226,6 +248,9 @@ fn too_few_vertices() {
 #[test]
 fn neighbours_held_at_one_point() {
     let text = scene("  \"constraints\": [\n    { \"vertex\": 1, \"position\": [1, 1] },\n    { \"vertex\": 2, \"position\": [1, 1] }\n  ]");
+    check(&text, &["constraints[1]", "vertices 1 and 2 at the same point"], "{ \"vertex\": 2");
+    // named by a constraint that holds a position, not a later rotation's
+    let text = scene("  \"constraints\": [\n    { \"vertex\": 1, \"position\": [1, 1] },\n    { \"vertex\": 2, \"x\": 1, \"y\": 1 },\n    { \"vertex\": 1, \"theta\": 0 }\n  ]");
     check(&text, &["constraints[1]", "vertices 1 and 2 at the same point"], "{ \"vertex\": 2");
 }
 

@@ -148,7 +148,8 @@ fn an_export_with_the_rest_shape_imports_back_as_the_edited_curve() {
     );
     let options = ExportOptions { rest: true, smooth: false, ..ExportOptions::default() };
     let svg = export(&l.problem, &l.state, &options);
-    assert!(svg.find("rest-curve") < svg.find("polyline-curve"), "the rest shape is drawn first");
+    let (rest_at, curve_at) = (svg.find("rest-curve").expect("a rest path"), svg.find("polyline-curve").expect("a polyline"));
+    assert!(rest_at < curve_at, "the rest shape is drawn first");
     let back = import(&svg, &ImportOptions::new(5)).unwrap();
     assert_eq!(back.id.as_deref(), Some("polyline-curve"));
     for (p, q) in back.points.iter().zip(l.state.points()) {

@@ -175,6 +175,9 @@ pub struct App {
     /// Whether the last draw found the terminal too small for the editor
     /// (keys then do nothing unseen: only `q` quits, with nothing unsaved).
     pub(crate) too_small: Cell<bool>,
+    /// Whether a key or press was dropped on the too-small screen since the
+    /// latest resize (said once a stretch).
+    pub(crate) dropped_while_small: bool,
     /// Error messages shown since the editor opened (each `fail`).
     pub(crate) error_count: u64,
 }
@@ -285,6 +288,7 @@ impl App {
             help_max_scroll: Cell::new(u16::MAX),
             help_width: Cell::new(usize::MAX),
             too_small: Cell::new(false),
+            dropped_while_small: false,
             error_count: 0,
         };
         app.view = app.fitted_view();
@@ -307,21 +311,22 @@ impl App {
         if let Some(rec) = &mut self.recording {
             rec.push(event.clone());
         }
+        if matches!(event, Event::Resize(..)) {
+            self.dropped_while_small = false;
+        }
         if self.too_small.get() && !matches!(event, Event::Resize(..)) {
             // (nothing shows what a key would do: only q, which the screen
             // offers when nothing is unsaved)
-            if let Event::Key(k) = event {
-                if k.code == crossterm::event::KeyCode::Char('q') && !self.is_dirty() {
-                    self.quit = true;
-                } else {
-                    // An error, shown once the screen is large enough, and
-                    // counted once a stretch of ignored keys (`play
-                    // --strict` lists it: a script's keys were dropped).
-                    let text = format!("keys ignored while the terminal was too small (it needs {}x{})", view::MIN_WIDTH, view::MIN_HEIGHT);
-                    if self.message.as_ref().is_none_or(|m| m.text != text) {
-                        self.fail(text);
-                    }
-                }
+            let quits = matches!(event, Event::Key(k) if k.code == crossterm::event::KeyCode::Char('q')) && !self.is_dirty();
+            let pressed = matches!(event, Event::Key(_) | Event::Mouse(crossterm::event::MouseEvent { kind: crossterm::event::MouseEventKind::Down(_), .. }));
+            if quits {
+                self.quit = true;
+            } else if pressed && !self.dropped_while_small {
+                // An error, shown once the screen is large enough, once a
+                // stretch of dropped keys and presses between resizes
+                // (`play --strict` lists it: a script's keys were dropped).
+                self.dropped_while_small = true;
+                self.fail(format!("keys ignored while the terminal was too small (it needs {}x{})", view::MIN_WIDTH, view::MIN_HEIGHT));
             }
             return;
         }

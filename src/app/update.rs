@@ -513,7 +513,7 @@ impl App {
             None => e.loads.push(Load { vertex: v, force: Vector::zeros(), moment }),
         }
         e.loads.retain(|l| l.moment.abs() > 1e-12 * moment.abs() || l.force != Vector::zeros());
-        let held = e.constraints.is_set(v, Dof::Theta);
+        let held = e.constraints.is_set(v, Dof::Theta) && e.loads.iter().any(|l| l.vertex == v && l.moment != 0.0);
         if self.apply_edit(e, &format!("moment on vertex {v}")) && held {
             self.info(format!("moment on vertex {v}: its rotation is held, so the support takes the moment (t unpins it)"));
         }

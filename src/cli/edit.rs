@@ -81,9 +81,6 @@ pub fn run(args: &Args) -> CliResult {
         Err(_) => super::near_miss_warnings(&scene),
     };
     let mut app = App::new(scene, args.scene.clone())?;
-    if let Some(w) = misspelt.first() {
-        app.message = Some(app::Message { text: format!("warning: {w}"), error: false });
-    }
     if new_file {
         let asked = args.near_subcommand.as_ref().map_or(String::new(), |c| format!(" (did you mean `flexcurve {c}`?)"));
         app.message = Some(app::Message { text: format!("new file: the built-in scene; :w writes it{asked}"), error: false });
@@ -96,6 +93,12 @@ pub fn run(args: &Args) -> CliResult {
         let more = if left.len() > 1 { format!(" (the latest of {} rescues)", left.len()) } else { String::new() };
         let text = format!("{} holds unsaved changes of an earlier session{more}: open it to take them back", last.display());
         app.message = Some(app::Message { text, error: false });
+    }
+    // (after the opening's errors and the rescue, which matter more)
+    if app.message.is_none()
+        && let Some(w) = misspelt.first()
+    {
+        app.message = Some(app::Message { text: format!("warning: {w}"), error: false });
     }
     app.set_recording_file(args.record.clone());
     app.set_show_timing(true);

@@ -42,7 +42,7 @@ pub use crate::scene::same_file;
 /// (as in "--out X is the scene being drawn: ...").
 pub fn not_the_input(out: Option<&std::path::Path>, input: &std::path::Path, what: &str) -> CliResult {
     match out {
-        Some(p) if p != std::path::Path::new("-") && input != std::path::Path::new("-") && same_file(p, input) => {
+        Some(p) if p != std::path::Path::new("-") && same_file(p, input) => {
             Err(fail(format!("--out {} is {what}; write it to another file", p.display())))
         }
         _ => Ok(()),

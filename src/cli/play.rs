@@ -251,9 +251,18 @@ pub fn run(args: &Args) -> CliResult {
         None => None,
     };
     if let Some(dir) = &args.snapshots {
+        // (a snapshot file named as an input or another output is refused
+        // before anything is written)
+        let files: Vec<PathBuf> = out.frames.iter().map(|(name, _)| dir.join(format!("{name}.txt"))).collect();
+        let others = [Some(&args.scene), Some(&args.keys), args.out.as_ref(), args.svg.as_ref()];
+        for f in &files {
+            if let Some(o) = others.iter().flatten().find(|o| o.as_path() != Path::new("-") && super::same_file(f, o)) {
+                return Err(fail(format!("--snapshots would write {} over {}: take another directory", f.display(), o.display())));
+            }
+        }
         std::fs::create_dir_all(dir).map_err(|e| fail(format!("--snapshots {}: {e}", dir.display())))?;
-        for (name, screen) in &out.frames {
-            crate::scene::write_atomic(&dir.join(format!("{name}.txt")), screen.as_bytes())?;
+        for (f, (_, screen)) in files.iter().zip(&out.frames) {
+            crate::scene::write_atomic(f, screen.as_bytes())?;
         }
         if out.frames.is_empty() {
             eprintln!("note: {} takes no @snapshot: --snapshots wrote nothing", args.keys.display());

@@ -80,26 +80,43 @@ impl fmt::Display for JsonPath {
 
 const FOUND: &str = "\u{0}flexcurve-found";
 
-/// The line and column (both 1-based) where the value at `path` starts in
-/// `text`, or `None` when the text does not parse that far or has no such
-/// value.
+/// The line and column (both 1-based, the column in characters) where the
+/// value at `path` starts in `text`, or `None` when the text does not
+/// parse that far or has no such value.
 pub fn locate(text: &str, path: &JsonPath) -> Option<(usize, usize)> {
     let mut de = serde_json::Deserializer::from_str(text);
     match Locate(&path.0).deserialize(&mut de) {
         Err(e) if e.to_string().starts_with(FOUND) => {
-            // serde_json reports the last character consumed (the colon or
-            // comma, or the whitespace after it); the value starts just after.
-            let (line, column) = (e.line(), e.column());
-            let line_text = text.lines().nth(line.saturating_sub(1)).unwrap_or("");
-            let mut col = column + 1;
-            let chars: Vec<char> = line_text.chars().collect();
-            while col <= chars.len() && chars[col - 1].is_whitespace() {
-                col += 1;
+            // serde_json reports the last byte consumed (the colon or comma,
+            // or the whitespace after it), counting bytes: the value starts
+            // just after, past any whitespace.
+            let line = e.line();
+            let line_text = line_of(text, line);
+            let bytes = line_text.as_bytes();
+            let mut b = e.column().min(bytes.len());
+            while b < bytes.len() && bytes[b].is_ascii_whitespace() {
+                b += 1;
             }
-            Some((line, col))
+            Some((line, char_column(line_text, b + 1)))
         }
         _ => None,
     }
+}
+
+/// Line `line` (1-based) of `text`, without its line break.
+pub fn line_of(text: &str, line: usize) -> &str {
+    text.split('\n').nth(line.saturating_sub(1)).unwrap_or("")
+}
+
+/// The 1-based character column of the character holding byte `byte_column`
+/// (1-based, as serde_json counts) of `line_text`; at least 1.
+pub fn char_column(line_text: &str, byte_column: usize) -> usize {
+    let Some(at) = byte_column.checked_sub(1) else { return 1 };
+    if at >= line_text.len() {
+        // (past the line's last character: just after it)
+        return line_text.chars().count() + 1;
+    }
+    line_text.char_indices().filter(|&(i, _)| i <= at).count()
 }
 
 /// The path of the innermost value of `text` (valid JSON) whose text holds

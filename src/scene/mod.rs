@@ -533,12 +533,21 @@ fn syntax_error(e: serde_json::Error, text: &str) -> SceneError {
     }
     // The field the error is in, as a build error names it (`curve.shape:`):
     // found from the byte serde_json stopped at, in JSON that parses.
-    let path = locate::path_at(text, (line_start + at).min(text.len().saturating_sub(1)));
+    // (a list or object of the wrong type is reported before it is read,
+    // at the colon, comma or space before it: the value is the next one)
+    let mut offset = (line_start + at).min(text.len().saturating_sub(1));
+    let bytes = text.as_bytes();
+    if bytes.get(offset).is_some_and(|b| b.is_ascii_whitespace() || matches!(b, b':' | b',')) {
+        while bytes.get(offset).is_some_and(|b| b.is_ascii_whitespace() || matches!(b, b':' | b',')) {
+            offset += 1;
+        }
+    }
+    let path = locate::path_at(text, offset.min(text.len().saturating_sub(1)));
     // (serde_json points at the last character it read, column 0 before
     // the first; a value of the wrong type is pointed at where it starts,
     // as a build error's is, an unknown or missing field where serde_json
     // read its name or the object's end)
-    let mut position = (e.line(), e.column().max(1));
+    let mut position = (e.line(), locate::char_column(locate::line_of(text, e.line()), e.column()));
     if !path.0.is_empty() {
         let about_the_value = !message.starts_with("unknown field") && !message.starts_with("missing field");
         if about_the_value && let Some(start) = locate(text, &path) {
@@ -629,8 +638,15 @@ impl Scene {
             .keys()
             .filter_map(|k| {
                 let lower = k.to_lowercase();
-                // (one edit for short names, where two reach unrelated words)
-                let near = |f: &str| lower == f || strsim::damerau_levenshtein(&lower, f) <= if f.len() <= 5 { 1 } else { 2 };
+                // The same name in another case, singular or plural, or two
+                // letters swapped; one edit more for the long names (an edit
+                // from a short one reaches words a tool may use: `mode`,
+                // `stats`, `repo`).
+                let near = |f: &str| {
+                    let swapped = lower.len() == f.len() && strsim::damerau_levenshtein(&lower, f) == 1 && strsim::levenshtein(&lower, f) == 2;
+                    let plural = lower.strip_suffix('s') == Some(f) || f.strip_suffix('s') == Some(lower.as_str());
+                    lower == f || swapped || plural || (f.len() >= 7 && strsim::damerau_levenshtein(&lower, f) <= 1)
+                };
                 FIELDS.into_iter().find(|f| near(f)).map(|f| (k.clone(), f))
             })
             .collect()
@@ -799,7 +815,8 @@ impl Scene {
         }
         if let Some((a, b)) = constraints.coincident_neighbours(count, curve.is_closed()) {
             // (named by the later of the constraints that hold the two)
-            let i = self.constraints.iter().rposition(|c| c.vertex == a || c.vertex == b).unwrap_or(0);
+            let positions = |c: &ConstraintSpec| c.position.is_some() || c.x.is_some() || c.y.is_some() || c.fix.iter().flatten().any(|d| d == "x" || d == "y");
+            let i = self.constraints.iter().rposition(|c| (c.vertex == a || c.vertex == b) && positions(c)).unwrap_or(0);
             return Err(SceneError::at(root.key("constraints").index(i), ModelError::CoincidentConstraints { from: a, to: b }.to_string()));
         }
 
