@@ -390,6 +390,18 @@ fn a_moment_on_a_held_rotation_says_the_support_takes_it() {
     assert!(a.message().is_none_or(|m| !m.text.contains("rotation is held")), "{:?}", a.message());
 }
 
+/// C-l paints the screen again (stray output scrolled it): a command, not
+/// "no command on this key", and the frame drawn after it is the same.
+#[test]
+fn control_l_redraws() {
+    let mut a = default_app();
+    drive(&mut a, keys("3l"));
+    let before = a.state().clone();
+    drive(&mut a, vec![code(KeyCode::Char('l'), KeyModifiers::CONTROL)]);
+    assert!(a.message().is_none(), "{:?}", a.message());
+    assert_eq!(a.state(), &before);
+}
+
 #[test]
 fn recording_keeps_every_counted_event() {
     let mut a = default_app();

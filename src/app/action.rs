@@ -67,6 +67,8 @@ pub enum Action {
     /// The message cleared, nothing else (the Esc of an Esc and a digit
     /// read as one Alt+digit: the digit starts a count). Bound to no key.
     ClearMessage,
+    /// The whole screen painted again (after stray output scrolled it).
+    Redraw,
     ConfirmYes,
     ConfirmNo,
     Save,

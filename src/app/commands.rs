@@ -61,6 +61,7 @@ pub const COMMANDS: &[Command] = &[
     cmd("pan-up", Action::PanUp, &["<C-Up>"], "pan the view up"),
     cmd("pan-right", Action::PanRight, &["<C-Right>"], "pan the view right"),
     cmd("fit", Action::Fit, &["f"], "fit the curve to the view"),
+    cmd("redraw", Action::Redraw, &["<C-l>"], "paint the whole screen again (after stray output)"),
     cmd("help", Action::Help, &["?"], "show / hide this help"),
     cmd("command-line", Action::CommandLine, &[":"], "type a command (see below)"),
     cmd("save", Action::Save, &["<C-s>"], "save the scene (atomically)"),

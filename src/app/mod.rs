@@ -178,6 +178,8 @@ pub struct App {
     /// Whether a key or press was dropped on the too-small screen since the
     /// latest resize (said once a stretch).
     pub(crate) dropped_while_small: bool,
+    /// Whether the next draw paints every cell (C-l), not only the changed.
+    pub(crate) repaint: bool,
     /// Error messages shown since the editor opened (each `fail`).
     pub(crate) error_count: u64,
 }
@@ -289,6 +291,7 @@ impl App {
             help_width: Cell::new(usize::MAX),
             too_small: Cell::new(false),
             dropped_while_small: false,
+            repaint: false,
             error_count: 0,
         };
         app.view = app.fitted_view();

@@ -85,6 +85,10 @@ where
         }
         app.handle_event(&event);
         app.busy = false;
+        if std::mem::take(&mut app.repaint) {
+            // (forgets what the screen holds: every cell is written again)
+            terminal.clear().map_err(io_err)?;
+        }
         draw(terminal, app, observer)?;
     }
     Ok(())

@@ -171,6 +171,7 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
         }
         // (the message is cleared above, as by every action)
         Action::ClearMessage => {}
+        Action::Redraw => app.repaint = true,
         Action::ConfirmYes => {
             app.mode = Mode::Normal;
             if app.save(None) {
