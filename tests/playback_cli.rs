@@ -335,6 +335,11 @@ fn strict_play_fails_on_the_errors_the_editor_showed() {
     let twice = "@resize 20 5\nl\n@resize 80 24\n@resize 20 5\nl\n@resize 25 5\n@mouse down 3 3\n@resize 80 24\n";
     let lib = flexcurve::playback::run(flexcurve::app::default_scene(), twice, (80, 24)).unwrap();
     assert_eq!(lib.errors.iter().map(|(at, _)| at.line).collect::<Vec<_>>(), vec![2, 5, 7], "{:?}", lib.errors);
+    // a command line typed across it is dropped, not run cut short
+    let cut = ":w zz\n@resize 10 4\n.json\n@resize 80 24\n<CR>\n";
+    let lib = flexcurve::playback::run(flexcurve::app::default_scene(), cut, (80, 24)).unwrap();
+    assert!(lib.errors[0].1.contains("the command line was dropped"), "{:?}", lib.errors);
+    assert!(!std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("zz").exists() && !std::path::Path::new("zz").exists(), "nothing saved");
 }
 
 /// An error the editor shows as it opens the scene (here a background

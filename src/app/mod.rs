@@ -328,8 +328,15 @@ impl App {
                 // An error, shown once the screen is large enough, once a
                 // stretch of dropped keys and presses between resizes
                 // (`play --strict` lists it: a script's keys were dropped).
+                // A command line being typed is dropped with them: Enter
+                // would run what was left of it (`:w zz` for `:w zz.json`).
                 self.dropped_while_small = true;
-                self.fail(format!("keys ignored while the terminal was too small (it needs {}x{})", view::MIN_WIDTH, view::MIN_HEIGHT));
+                let line = matches!(self.mode, Mode::CommandLine(_));
+                if line {
+                    self.mode = Mode::Normal;
+                }
+                let left = if line { "; the command line was dropped with them" } else { "" };
+                self.fail(format!("keys ignored while the terminal was too small (it needs {}x{}){left}", view::MIN_WIDTH, view::MIN_HEIGHT));
             }
             return;
         }
