@@ -370,6 +370,15 @@ fn a_missing_scene_file_opens_as_a_new_one_that_w_writes() {
     let status = s.wait_exit();
     assert!(!status.success());
     assert!(s.screen().contains("nor a directory"), "{}", s.screen());
+
+    // A new file never saved whose session left a rescue: the note points
+    // to it (it said "new file" only, and the work looked lost).
+    let never = dir.join("never.json");
+    std::fs::copy(&path, dir.join("never.rescue.json")).unwrap();
+    let mut s = start(&[never.to_str().unwrap()]);
+    s.wait_for("the rescue file's note", |sc| sc.contents().contains("never.rescue.json holds unsaved changes"));
+    s.send("q");
+    assert!(s.wait_exit().success());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -87,11 +87,13 @@ pub fn run(args: &Args) -> CliResult {
     }
     // (rescues left by editors a signal or a hang-up ended)
     let left: Vec<PathBuf> = rescue_paths(args.scene.as_deref()).into_iter().filter(|p| p.is_file()).collect();
-    if app.message.is_none()
+    // (also for a file never saved: its session's work is only there)
+    let opening_info = app.message.as_ref().is_some_and(|m| !m.error);
+    if (app.message.is_none() || opening_info)
         && let Some(last) = left.last()
     {
         let more = if left.len() > 1 { format!(" (the latest of {} rescues)", left.len()) } else { String::new() };
-        let text = format!("{} holds unsaved changes of an earlier session{more}: open it to take them back", last.display());
+        let text = format!("{} holds unsaved changes of an earlier session{more}: open it to take them back, then delete it", last.display());
         app.message = Some(app::Message { text, error: false });
     }
     // (after the opening's errors and the rescue, which matter more)
