@@ -179,6 +179,25 @@ fn rest_ghost_and_command_line() {
     insta::assert_snapshot!(screen(&mut default_app(), 80, 24, keys("3Kv:w")));
 }
 
+/// Without colour the ghost of the rest shape is dotted, so that it is told
+/// from the curve (both were solid braille in the terminal's colour); `v`
+/// says what it did.
+#[test]
+fn without_colour_the_ghost_is_dotted() {
+    let mut a = default_app();
+    a.set_monochrome(true);
+    let shown = screen(&mut a, 80, 24, keys("3Kv"));
+    assert!(shown.contains("rest shape shown, dotted"), "{shown}");
+    // the rest shape's row (the straight rod, from the clamp `#`): gaps between its dots
+    let row = shown.lines().find(|l| l.trim_start().starts_with('#')).unwrap_or_else(|| panic!("{shown}"));
+    let drawn: Vec<char> = row.trim_start().chars().skip(1).take(40).collect();
+    assert!(drawn.iter().filter(|&&c| c == ' ').count() >= 8, "dotted: {row:?}");
+    let mut colour = default_app();
+    let solid = screen(&mut colour, 80, 24, keys("3Kv"));
+    let row = solid.lines().find(|l| l.trim_start().starts_with('#')).unwrap();
+    assert!(!row.trim_start().chars().skip(1).take(40).any(|c| c == ' '), "solid in colour: {row:?}");
+}
+
 /// A command line wider than the screen keeps to its row and shows its
 /// end, where typing goes, behind a `…` (it used to wrap at the space and
 /// lose its tail, cursor and all).

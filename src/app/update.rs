@@ -120,7 +120,11 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
             let label = format!("switch to {} theory", e.material.theory.name());
             app.apply_edit(e, &label);
         }
-        Action::ToggleGhost => app.ghost = !app.ghost,
+        Action::ToggleGhost => {
+            app.ghost = !app.ghost;
+            let how = if app.monochrome { "dotted" } else { "in grey" };
+            app.info(if app.ghost { format!("rest shape shown, {how} (v hides it)") } else { "rest shape hidden".into() });
+        }
         Action::ToggleImage => match &mut app.image {
             Some(layer) => layer.visible = !layer.visible,
             None => match &app.image_error {

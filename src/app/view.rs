@@ -105,6 +105,44 @@ impl Shape for Polyline<'_> {
     }
 }
 
+/// A polyline drawn dotted: a dot every `every` dots of its length. The
+/// ghost of the rest shape without colour, which a solid line would not
+/// tell from the curve.
+pub struct Dotted<'a> {
+    pub line: Polyline<'a>,
+    pub every: f64,
+}
+
+impl Shape for Dotted<'_> {
+    fn draw(&self, painter: &mut Painter) {
+        let l = &self.line;
+        let n = l.coords.len();
+        let (w, h) = l.viewport.dots();
+        let (left, top, s) = (l.viewport.x_bounds()[0], l.viewport.y_bounds()[1], l.viewport.scale);
+        let dot = |i: usize| {
+            let p = l.coords.get(i % n);
+            ((p.x - left) * s, (top - p.y) * s)
+        };
+        let end = if l.closed { n } else { n.saturating_sub(1) };
+        // (the length left before the next dot, carried from segment to segment)
+        let mut ahead = 0.0f64;
+        for i in 0..end {
+            let (a, b) = (dot(i), dot(i + 1));
+            let len = (b.0 - a.0).hypot(b.1 - a.1);
+            let mut t = ahead;
+            while t <= len {
+                let f = if len > 0.0 { t / len } else { 0.0 };
+                let (x, y) = ((a.0 + f * (b.0 - a.0)).round(), (a.1 + f * (b.1 - a.1)).round());
+                if x >= 0.0 && y >= 0.0 && (x as usize) < w && (y as usize) < h {
+                    painter.paint(x as usize, y as usize, l.color);
+                }
+                t += self.every;
+            }
+            ahead = t - len;
+        }
+    }
+}
+
 /// Paints the dots of the segment `a -> b` (continuous dot coordinates)
 /// that lie on the `w x h` dot grid.
 fn raster(a: (f64, f64), b: (f64, f64), w: usize, h: usize, painter: &mut Painter, color: Color) {
@@ -296,6 +334,10 @@ impl App {
         let modified = if self.is_dirty() { " [+]" } else { "" };
         let mut spans = Vec::new();
         if let Some(m) = &self.message {
+            // (a count being typed shows before the message it would hide)
+            if let Some(c) = self.keys.count {
+                spans.push(Span::raw(format!("count {c}  ")));
+            }
             let (prefix, color) = if m.error { ("error: ", Color::Red) } else { ("", Color::Green) };
             spans.push(Span::styled(format!("{prefix}{}", m.text), self.style(color)));
         } else {
@@ -567,13 +609,16 @@ impl Widget for &App {
                 closed,
                 color: if self.monochrome { Color::Reset } else { Color::Cyan },
             };
-            let ghost = self.ghost;
+            let (ghost, monochrome) = (self.ghost, self.monochrome);
             Canvas::default()
                 .marker(Marker::Braille)
                 .x_bounds(vp.x_bounds())
                 .y_bounds(vp.y_bounds())
                 .paint(|ctx| {
-                    if ghost {
+                    if ghost && monochrome {
+                        ctx.draw(&Dotted { line: rest, every: 3.0 });
+                        ctx.layer();
+                    } else if ghost {
                         ctx.draw(&rest);
                         ctx.layer();
                     }
