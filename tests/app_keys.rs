@@ -418,6 +418,10 @@ fn giant_counts_are_bounded() {
     drive(&mut a, keys("99999999999999999999999G"));
     assert_eq!(a.selected(), 39, "no such vertex: an error, not a hang");
     assert!(a.message().unwrap().text.contains(&app::keymap::MAX_COUNT.to_string()));
+    // a number too large for an index after `:` is no vertex either (it said "unknown command")
+    drive(&mut a, keys(":99999999999999999999\n"));
+    let m = a.message().unwrap();
+    assert!(m.error && m.text.starts_with("no vertex 99999999999999999999: the curve has vertices 0 to 39"), "{m:?}");
 }
 
 #[test]

@@ -618,10 +618,10 @@ impl App {
         match (cmd, arg) {
             ("", None) => {}
             ("w", path) => {
-                self.save(path.map(PathBuf::from));
+                self.save(path.map(file_name));
             }
             ("wq" | "x", path) => {
-                if self.save(path.map(PathBuf::from)) {
+                if self.save(path.map(file_name)) {
                     self.quit = true;
                 }
             }
@@ -629,6 +629,10 @@ impl App {
             ("q!", None) => self.quit = true,
             _ => match cmd.parse::<usize>() {
                 Ok(v) if arg.is_none() => self.goto_vertex(v),
+                // (a number too large for an index is no vertex either)
+                Err(_) if arg.is_none() && !cmd.is_empty() && cmd.bytes().all(|b| b.is_ascii_digit()) => {
+                    self.fail(format!("no vertex {cmd}: the curve has vertices 0 to {}", self.state.vertex_count() - 1))
+                }
                 _ => self.fail(format!("unknown command \":{line}\": try :w, :w FILE, :wq, :x, :q, :q! or :N")),
             },
         }
@@ -658,5 +662,30 @@ impl App {
                 false
             }
         }
+    }
+}
+
+/// The file a `:w FILE` names: a leading `~/` is the home directory, as a
+/// shell would read it (the command line is not a shell: nothing else is
+/// expanded).
+fn file_name(arg: &str) -> PathBuf {
+    match (arg.strip_prefix("~/"), std::env::var_os("HOME")) {
+        (Some(rest), Some(home)) if !home.is_empty() => PathBuf::from(home).join(rest),
+        _ => PathBuf::from(arg),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::file_name;
+    use std::path::PathBuf;
+
+    #[test]
+    fn a_file_name_after_w_reads_a_leading_tilde_as_home() {
+        let home = std::env::var_os("HOME").filter(|h| !h.is_empty()).expect("HOME is set");
+        assert_eq!(file_name("~/a.json"), PathBuf::from(&home).join("a.json"));
+        assert_eq!(file_name("a~/b.json"), PathBuf::from("a~/b.json"));
+        assert_eq!(file_name("~a.json"), PathBuf::from("~a.json"), "another user's home is not read");
+        assert_eq!(file_name("/tmp/x.json"), PathBuf::from("/tmp/x.json"));
     }
 }

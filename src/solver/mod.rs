@@ -170,10 +170,10 @@ impl fmt::Display for SolveError {
             ),
             SolveError::Singular { vertex } => write!(f, "singular tangent at vertex {vertex}"),
             SolveError::Cancelled => write!(f, "solve cancelled"),
-            SolveError::Unbalanced { motion } => write!(
-                f,
-                "the loads push the curve along a free rigid {motion}: pin it so that it cannot move that way"
-            ),
+            SolveError::Unbalanced { motion } => {
+                let fix = if *motion == "rotation" { "hold a rotation, or a second vertex" } else { "hold a vertex, or its x or y that way" };
+                write!(f, "the loads push the curve along a free rigid {motion}: {fix}")
+            }
         }
     }
 }
