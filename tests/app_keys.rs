@@ -402,6 +402,21 @@ fn control_l_redraws() {
     assert_eq!(a.state(), &before);
 }
 
+/// Releasing one pin of a vertex that keeps others says what still holds
+/// it and how it may move (`x` on a pinned position leaves it sliding
+/// along x, which the help's "x only" could not tell).
+#[test]
+fn releasing_one_pin_says_what_still_holds_the_vertex() {
+    let mut a = default_app();
+    drive(&mut a, keys("10Gpx"));
+    let m = a.message().expect("a message");
+    assert_eq!(m.text, "unpin x of vertex 10; still held: y: it slides along x", "{m:?}");
+    drive(&mut a, keys("tp"));
+    assert!(a.message().is_none_or(|m| !m.text.contains("still held")), "pinning says nothing more: {:?}", a.message());
+    drive(&mut a, keys("p"));
+    assert_eq!(a.message().unwrap().text, "unpin position of vertex 10; still held: θ");
+}
+
 #[test]
 fn recording_keeps_every_counted_event() {
     let mut a = default_app();

@@ -539,7 +539,18 @@ impl App {
             }
         }
         let what = if all { "un" } else { "" };
-        self.apply_edit(e, &format!("{what}{label} of vertex {v}"));
+        let label = format!("{what}{label} of vertex {v}");
+        // (a pin released from a vertex that keeps others changes how it
+        // may move: `x` on a pinned position leaves it sliding along x)
+        let kept: Vec<&str> = [(Dof::X, "x"), (Dof::Y, "y"), (Dof::Theta, "θ")].into_iter().filter(|(d, _)| e.constraints.is_set(v, *d)).map(|(_, n)| n).collect();
+        if self.apply_edit(e, &label) && all && !kept.is_empty() {
+            let slides = match kept.as_slice() {
+                ["x"] | ["x", "θ"] => ": it slides along y",
+                ["y"] | ["y", "θ"] => ": it slides along x",
+                _ => "",
+            };
+            self.info(format!("{label}; still held: {}{slides}", kept.join(" ")));
+        }
     }
 
     fn pan(&mut self, x: f64, y: f64) {
