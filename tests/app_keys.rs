@@ -417,6 +417,24 @@ fn releasing_one_pin_says_what_still_holds_the_vertex() {
     assert_eq!(a.message().unwrap().text, "unpin position of vertex 10; still held: θ");
 }
 
+/// A count on a key that takes none does the command once and says so
+/// (`5s` switched the model once, silently); keys that take counts, and a
+/// count of 1, say nothing of it.
+#[test]
+fn a_count_on_a_key_that_takes_none_is_said_to_be_ignored() {
+    let mut a = default_app();
+    drive(&mut a, keys("5s"));
+    assert_eq!(a.problem().model, flexcurve::model::ModelKind::Corotational, "switched once");
+    assert_eq!(a.message().map(|m| m.text.as_str()), Some("count 5 ignored: this key does it once"));
+    drive(&mut a, keys("3v"));
+    let m = a.message().unwrap();
+    assert!(!m.error && m.text.starts_with("rest shape shown") && m.text.ends_with("(count 3 ignored: this key does it once)"), "{m:?}");
+    for k in ["3l", "1s", "2u"] {
+        drive(&mut a, keys(k));
+        assert!(a.message().is_none_or(|m| !m.text.contains("ignored")), "{k}: {:?}", a.message());
+    }
+}
+
 #[test]
 fn recording_keeps_every_counted_event() {
     let mut a = default_app();

@@ -203,6 +203,44 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
     if app.selected != selected && !matches!(action, Action::MousePress { .. }) {
         app.keep_in_view();
     }
+    // (a count on a key that takes none did the command once: said, so
+    // that `5s` in a script is not read as five model switches)
+    if let Some(c) = count.filter(|&c| c > 1)
+        && ignores_count(action)
+        && app.message.as_ref().is_none_or(|m| !m.error)
+    {
+        let note = format!("count {c} ignored: this key does it once");
+        let text = match app.message.take() {
+            Some(m) => format!("{} ({note})", m.text),
+            None => note,
+        };
+        app.info(text);
+    }
+}
+
+/// Whether a normal-mode command does the same whatever its count.
+fn ignores_count(action: Action) -> bool {
+    matches!(
+        action,
+        Action::FirstVertex
+            | Action::PinPosition
+            | Action::PinRotation
+            | Action::PinX
+            | Action::PinY
+            | Action::Clamp
+            | Action::Unpin
+            | Action::ClearMoment
+            | Action::CycleModel
+            | Action::ToggleTheory
+            | Action::ToggleGhost
+            | Action::ToggleImage
+            | Action::Fit
+            | Action::Help
+            | Action::CommandLine
+            | Action::Save
+            | Action::Quit
+            | Action::Redraw
+    )
 }
 
 /// How a solve on the worker thread ended.
