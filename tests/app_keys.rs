@@ -425,7 +425,7 @@ fn a_count_on_a_key_that_takes_none_is_said_to_be_ignored() {
     let mut a = default_app();
     drive(&mut a, keys("5s"));
     assert_eq!(a.problem().model, flexcurve::model::ModelKind::Corotational, "switched once");
-    assert_eq!(a.message().map(|m| m.text.as_str()), Some("count 5 ignored: this key does it once"));
+    assert_eq!(a.message().map(|m| m.text.as_str()), Some("the corotational model (count 5 ignored: this key does it once)"));
     drive(&mut a, keys("3v"));
     let m = a.message().unwrap();
     assert!(!m.error && m.text.starts_with("rest shape shown") && m.text.ends_with("(count 3 ignored: this key does it once)"), "{m:?}");

@@ -109,7 +109,10 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
             let i = ModelKind::ALL.iter().position(|m| *m == e.model).unwrap_or(0);
             e.model = ModelKind::ALL[(i + 1) % ModelKind::ALL.len()];
             let label = format!("switch to the {} model", e.model.name());
-            app.apply_edit(e, &label);
+            // (said: a narrow status row drops the model's name)
+            if app.apply_edit(e, &label) {
+                app.info(format!("the {} model", app.problem.model.name()));
+            }
         }
         Action::ToggleTheory => {
             let mut e = app.current_edit();
@@ -118,7 +121,9 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
                 Theory::Timoshenko => Theory::EulerBernoulli,
             };
             let label = format!("switch to {} theory", e.material.theory.name());
-            app.apply_edit(e, &label);
+            if app.apply_edit(e, &label) {
+                app.info(format!("{} theory", app.problem.material.theory.name()));
+            }
         }
         Action::ToggleGhost => {
             app.ghost = !app.ghost;
