@@ -488,7 +488,7 @@ fn an_unreachable_load_says_how_far_it_got() {
         other => panic!("expected Unreached, got {other:?}"),
     }
     let text = err.to_string();
-    assert!(text.contains("% of the loads") && !text.contains("NaN"), "{text}");
+    assert!(text.starts_with("could not follow the loads past ") && text.contains("%") && !text.contains("NaN"), "{text}");
 }
 
 /// The same 100,000-segment cantilever clamped at its last vertex instead

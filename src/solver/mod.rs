@@ -165,7 +165,7 @@ impl fmt::Display for SolveError {
             SolveError::NotConverged { iterations, .. } => write!(f, "not converged after {iterations} iterations"),
             SolveError::Unreached { what, reached, iterations } => write!(
                 f,
-                "no equilibrium found past {:.0}% of the {what} ({iterations} iterations)",
+                "could not follow the {what} past {:.0}% ({iterations} iterations)",
                 100.0 * reached
             ),
             SolveError::Singular { vertex } => write!(f, "singular tangent at vertex {vertex}"),
