@@ -61,6 +61,20 @@ pub struct Polyline<'a> {
     pub color: Color,
 }
 
+impl Polyline<'_> {
+    /// The map from a point index to its continuous dot coordinates, the
+    /// viewport's transform unrolled: dot = ((x - left) s, (top - y) s).
+    fn dots(&self) -> impl Fn(usize) -> (f64, f64) + '_ {
+        let left = self.viewport.x_bounds()[0];
+        let top = self.viewport.y_bounds()[1];
+        let s = self.viewport.scale;
+        move |i| {
+            let p = self.coords.get(i);
+            ((p.x - left) * s, (top - p.y) * s)
+        }
+    }
+}
+
 impl Shape for Polyline<'_> {
     fn draw(&self, painter: &mut Painter) {
         let n = self.coords.len();
@@ -68,14 +82,7 @@ impl Shape for Polyline<'_> {
             return;
         }
         let (w, h) = self.viewport.dots();
-        // The transform, unrolled: dot = ((x - left) s, (top - y) s).
-        let left = self.viewport.x_bounds()[0];
-        let top = self.viewport.y_bounds()[1];
-        let s = self.viewport.scale;
-        let dot = |i: usize| {
-            let p = self.coords.get(i);
-            ((p.x - left) * s, (top - p.y) * s)
-        };
+        let dot = self.dots();
         let (wf, hf) = (w as f64 - 0.5, h as f64 - 0.5);
         let inside = |d: (f64, f64)| d.0 >= -0.5 && d.1 >= -0.5 && d.0 < wf && d.1 < hf;
         let mut prev = dot(0);
@@ -118,11 +125,8 @@ impl Shape for Dotted<'_> {
         let l = &self.line;
         let n = l.coords.len();
         let (w, h) = l.viewport.dots();
-        let (left, top, s) = (l.viewport.x_bounds()[0], l.viewport.y_bounds()[1], l.viewport.scale);
-        let dot = |i: usize| {
-            let p = l.coords.get(i % n);
-            ((p.x - left) * s, (top - p.y) * s)
-        };
+        let point_dot = l.dots();
+        let dot = |i: usize| point_dot(i % n);
         let end = if l.closed { n } else { n.saturating_sub(1) };
         // (the length left before the next dot, carried from segment to segment)
         let mut ahead = 0.0f64;

@@ -72,13 +72,15 @@ pub fn run(args: &Args) -> CliResult {
         },
         None => false,
     };
-    let scene = match &args.scene {
-        Some(p) if !new_file => super::open_scene_quietly(p)?.0,
-        _ => app::default_scene(),
-    };
-    let misspelt: Vec<String> = match scene.build() {
-        Ok(loaded) => super::near_miss_warnings(&scene).into_iter().chain(super::idle_load_warnings(&loaded.problem)).collect(),
-        Err(_) => super::near_miss_warnings(&scene),
+    // (the warnings of a scene file, shown on the status line; the built-in
+    // scene has none)
+    let (scene, warnings) = match &args.scene {
+        Some(p) if !new_file => {
+            let (scene, loaded) = super::open_scene_quietly(p)?;
+            let warnings = super::scene_warnings(&scene, &loaded);
+            (scene, warnings)
+        }
+        _ => (app::default_scene(), Vec::new()),
     };
     let mut app = App::new(scene, args.scene.clone())?;
     if new_file {
@@ -98,7 +100,7 @@ pub fn run(args: &Args) -> CliResult {
     }
     // (after the opening's errors and the rescue, which matter more)
     if app.message.is_none()
-        && let Some(w) = misspelt.first()
+        && let Some(w) = warnings.first()
     {
         app.message = Some(app::Message { text: format!("warning: {w}"), error: false });
     }

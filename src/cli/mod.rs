@@ -54,20 +54,10 @@ pub fn not_the_input(out: Option<&std::path::Path>, input: &std::path::Path, wha
 /// top-level fields that look like misspelt ones (see [`near_miss_warnings`]).
 pub fn open_scene(path: &std::path::Path) -> Result<(crate::scene::Scene, crate::scene::Loaded), Box<dyn std::error::Error>> {
     let (scene, loaded) = open_scene_quietly(path)?;
-    for w in near_miss_warnings(&scene).into_iter().chain(idle_load_warnings(&loaded.problem)) {
+    for w in scene_warnings(&scene, &loaded) {
         eprintln!("warning: {}: {w}", path.display());
     }
     Ok((scene, loaded))
-}
-
-/// What to say of each load that acts on held dofs only
-/// ([`crate::model::Problem::loads_on_held_dofs`]).
-pub fn idle_load_warnings(problem: &crate::model::Problem) -> Vec<String> {
-    problem
-        .loads_on_held_dofs()
-        .into_iter()
-        .map(|i| format!("loads[{i}] acts on vertex {} where the constraints hold it: the support takes it, it bends nothing", problem.loads[i].vertex))
-        .collect()
 }
 
 /// [`open_scene`] without the warnings (the editor shows them itself).
@@ -78,12 +68,13 @@ pub fn open_scene_quietly(path: &std::path::Path) -> Result<(crate::scene::Scene
     })
 }
 
-/// What to say of each top-level field that looks like a misspelt one
-/// ([`crate::scene::Scene::near_misses`]): kept, not read.
-pub fn near_miss_warnings(scene: &crate::scene::Scene) -> Vec<String> {
-    scene
-        .near_misses()
-        .into_iter()
-        .map(|(key, field)| format!("`{key}` is not a field flexcurve reads (kept as it is, unused): did you mean `{field}`?"))
-        .collect()
+/// What to say of an opened scene that is valid but likely not what was
+/// meant: each top-level field that looks like a misspelt one
+/// ([`crate::scene::Scene::near_misses`]: kept, not read), then each load
+/// that acts on held dofs only ([`crate::model::Problem::loads_on_held_dofs`]).
+pub fn scene_warnings(scene: &crate::scene::Scene, loaded: &crate::scene::Loaded) -> Vec<String> {
+    let misspelt = scene.near_misses().into_iter().map(|(key, field)| format!("`{key}` is not a field flexcurve reads (kept as it is, unused): did you mean `{field}`?"));
+    let loads = &loaded.problem.loads;
+    let idle = loaded.problem.loads_on_held_dofs().into_iter().map(|i| format!("loads[{i}] acts on vertex {} where the constraints hold it: the support takes it, it bends nothing", loads[i].vertex));
+    misspelt.chain(idle).collect()
 }

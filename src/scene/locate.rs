@@ -104,7 +104,7 @@ pub fn locate(text: &str, path: &JsonPath) -> Option<(usize, usize)> {
 }
 
 /// Line `line` (1-based) of `text`, without its line break.
-pub fn line_of(text: &str, line: usize) -> &str {
+fn line_of(text: &str, line: usize) -> &str {
     text.split('\n').nth(line.saturating_sub(1)).unwrap_or("")
 }
 

@@ -535,19 +535,16 @@ fn syntax_error(e: serde_json::Error, text: &str) -> SceneError {
     // found from the byte serde_json stopped at, in JSON that parses.
     // (a list or object of the wrong type is reported before it is read,
     // at the colon, comma or space before it: the value is the next one)
-    let mut offset = (line_start + at).min(text.len().saturating_sub(1));
-    let bytes = text.as_bytes();
-    if bytes.get(offset).is_some_and(|b| b.is_ascii_whitespace() || matches!(b, b':' | b',')) {
-        while bytes.get(offset).is_some_and(|b| b.is_ascii_whitespace() || matches!(b, b':' | b',')) {
-            offset += 1;
-        }
+    let mut offset = line_start + at;
+    while text.as_bytes().get(offset).is_some_and(|b| b.is_ascii_whitespace() || matches!(b, b':' | b',')) {
+        offset += 1;
     }
     let path = locate::path_at(text, offset.min(text.len().saturating_sub(1)));
     // (serde_json points at the last character it read, column 0 before
     // the first; a value of the wrong type is pointed at where it starts,
     // as a build error's is, an unknown or missing field where serde_json
     // read its name or the object's end)
-    let mut position = (e.line(), locate::char_column(locate::line_of(text, e.line()), e.column()));
+    let mut position = (e.line(), locate::char_column(line, e.column()));
     if !path.0.is_empty() {
         let about_the_value = !message.starts_with("unknown field") && !message.starts_with("missing field");
         if about_the_value && let Some(start) = locate(text, &path) {
