@@ -1050,49 +1050,63 @@ fn a_long_cantilever_dragged_sideways_never_stalls_at_the_round_off_floor() {
 /// A far one-step drag of a stiff, slender cantilever reaches the
 /// equilibrium the same drag made in ten steps reaches (the reviewer's
 /// fuzzed scene 1446: 184 segments of 32, EA / EI near 16, its end moved
-/// 0.6% of its length toward the clamp and 1.9 down). There, far from
-/// equilibrium, the line search had halved a step to 2^-34 and found the
-/// energy 5e-14 higher: a line search that took the energy's round-off
-/// floor for every step called that flat and accepted it on a residual
-/// "decrease" of 7e-15 relative, noise, so the sub-step was not cut and
-/// Newton went on to another stable branch, 1.15% higher in energy. The
-/// floor now widens the slack only for the full step near convergence.
-/// (Which branch a one-step drag finds is fragile: with the points at
-/// exactly `i h` rather than summed, the old and new line searches both
-/// find the higher one.)
+/// 0.6% of its length toward the clamp and 1.9 down, 75 times the buckling
+/// strain). There, far from equilibrium, the line search had halved a step
+/// to 2^-34 and found the energy 5e-14 higher: a line search that took the
+/// energy's round-off floor for every step called that flat and accepted it
+/// on a residual "decrease" of 7e-15 relative, noise, so the sub-step was
+/// not cut and Newton went on to another stable branch, 1.15% higher in
+/// energy, bowed down. The floor now widens the slack only for the full
+/// step near convergence.
+/// Which way the rod bowed was still round-off's choice: the predicted
+/// state is a saddle with 11 directions down, and Newton's modified steps
+/// from there went either way as the target's last bits went (28 of 39
+/// targets a few units in the last place apart bowed down, and the points
+/// at exactly `i h` rather than summed did too). The sub-step is now
+/// halved until its predictor stays stable past the buckling, as a slow
+/// push is (see `Solver::substep`): every one bows up, as the continuous
+/// path does and beam theory says (the clamp's tangent lies above the
+/// chord to the lowered end).
 #[test]
 fn a_far_one_step_drag_stays_on_the_continuous_path() {
     let (n, h) = (184, 32.026434738270154);
-    let mut x = 0.0;
-    let mut pts = Vec::new();
-    for _ in 0..n {
-        pts.push(Point::new(x, 0.0));
-        x += h;
+    let ulps = |x: f64, k: i64| f64::from_bits((x.to_bits() as i64 + k) as u64);
+    for summed in [true, false] {
+        let mut x = 0.0;
+        let mut pts = Vec::new();
+        for i in 0..n {
+            pts.push(Point::new(if summed { x } else { i as f64 * h }, 0.0));
+            x += h;
+        }
+        let curve = Curve::new(pts, false).unwrap();
+        let mat = Material { e: 2.272923385342123e2, g: 1.4002779845104595e2, a: 6.984679449328947e-2, i: 1.0, theory: flexcurve::model::Theory::EulerBernoulli };
+        let (tx, ty) = (5857.204366694086, -1.8673132201984628);
+        let mut cons = Constraints::new();
+        clamp(&mut cons, &curve, 0);
+        let rest = State::rest(&curve);
+        let mut ten = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+        let mut state = rest.clone();
+        let end = rest.point(n - 1);
+        for k in 1..=10 {
+            let s = k as f64 / 10.0;
+            cons.set(n - 1, Dof::X, end.x + s * (tx - end.x));
+            cons.set(n - 1, Dof::Y, end.y + s * (ty - end.y));
+            state = ten.solve(step(&state, &cons)).expect("a small step converges").state;
+        }
+        let reference = ten.strain_energy(state.as_slice());
+        assert!(state.point(n / 2).y > 50.0, "the continuous path bows up: {}", state.point(n / 2).y);
+        for (dx, dy) in [(0, 0), (1, 0), (-1, 0), (2, 0), (-3, 0), (0, 1), (0, -1), (1, 2)] {
+            let mut one = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+            cons.set(n - 1, Dof::X, ulps(tx, dx));
+            cons.set(n - 1, Dof::Y, ulps(ty, dy));
+            let far = one.solve(step(&rest, &cons)).expect("the one-step drag converges");
+            let got = one.strain_energy(far.state.as_slice());
+            let what = format!("points summed {summed}, target off by ({dx}, {dy}) units in the last place");
+            assert!((got - reference).abs() <= 1e-8 * reference, "{what}: energy {got:e} against the continuous path's {reference:e}");
+            let apart = (0..n).map(|v| (far.state.point(v) - state.point(v)).norm()).fold(0.0, f64::max);
+            assert!(apart <= 1e-6 * curve.length(), "{what}: {apart:e} apart");
+        }
     }
-    let curve = Curve::new(pts, false).unwrap();
-    let mat = Material { e: 2.272923385342123e2, g: 1.4002779845104595e2, a: 6.984679449328947e-2, i: 1.0, theory: flexcurve::model::Theory::EulerBernoulli };
-    let (tx, ty) = (5857.204366694086, -1.8673132201984628);
-    let mut cons = Constraints::new();
-    clamp(&mut cons, &curve, 0);
-    let rest = State::rest(&curve);
-    let mut one = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
-    cons.set(n - 1, Dof::X, tx);
-    cons.set(n - 1, Dof::Y, ty);
-    let far = one.solve(step(&rest, &cons)).expect("the one-step drag converges");
-    let mut ten = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
-    let mut state = rest.clone();
-    let end = rest.point(n - 1);
-    for k in 1..=10 {
-        let s = k as f64 / 10.0;
-        cons.set(n - 1, Dof::X, end.x + s * (tx - end.x));
-        cons.set(n - 1, Dof::Y, end.y + s * (ty - end.y));
-        state = ten.solve(step(&state, &cons)).expect("a small step converges").state;
-    }
-    let reference = ten.strain_energy(state.as_slice());
-    let got = one.strain_energy(far.state.as_slice());
-    assert!((got - reference).abs() <= 1e-8 * reference, "energy {got:e} against the continuous path's {reference:e}");
-    let apart = (0..n).map(|v| (far.state.point(v) - state.point(v)).norm()).fold(0.0, f64::max);
-    assert!(apart <= 1e-6 * curve.length(), "{apart:e} apart");
 }
 
 /// Drag steps that continue a motion start from a second-order predictor:

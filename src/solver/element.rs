@@ -89,13 +89,15 @@ fn turn_from<L: Lanes>(c: L, s: L, dx: L, dy: L) -> L {
 /// The arithmetic the element's formulas are written in: one element
 /// (`f64`), or four side by side (`wide::f64x4`, what the assembly
 /// evaluates). Both do the same operations in the same order (`+ - * /`
-/// and `sqrt` round as IEEE says in either, and `atan2` is the standard
-/// library's, lane by lane), so an element's results have the same bits
-/// whichever way it is evaluated: the residual's floors, the line search's
-/// energies and the assembly agree to the last bit. (`wide`'s own `atan2`,
-/// a polynomial within two units in the last place, made an assembly 1.5
-/// times faster still, but changes bits, and with them which branch the
-/// fuzzed far one-step drag of `tests/solver_robustness.rs` ends on.)
+/// and `sqrt` round as IEEE says in either, and `atan2` is `wide`'s in
+/// both, one lane used of four for one element), so an element's results
+/// have the same bits whichever way it is evaluated: the residual's floors,
+/// the line search's energies and the assembly agree to the last bit.
+/// (`wide`'s `atan2`, a polynomial within two units in the last place,
+/// evaluates four at once: the standard library's lane by lane took a
+/// third of an element's time. It changes bits, and until sub-steps were
+/// split past bifurcations, which branch a far one-step drag ended on, see
+/// `Solver::substep`.)
 pub trait Lanes: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> + AddAssign {
     fn splat(x: f64) -> Self;
     fn sqrt(self) -> Self;
@@ -116,7 +118,8 @@ impl Lanes for f64 {
     }
     #[inline(always)]
     fn atan2(self, x: f64) -> f64 {
-        f64::atan2(self, x)
+        // (wide's, in one lane: the same bits as the four lanes' below)
+        f64x4::splat(self).atan2(f64x4::splat(x)).to_array()[0]
     }
     #[inline(always)]
     fn wrap(self) -> f64 {
@@ -135,8 +138,7 @@ impl Lanes for f64x4 {
     }
     #[inline(always)]
     fn atan2(self, x: f64x4) -> f64x4 {
-        let (y, x) = (self.to_array(), x.to_array());
-        f64x4::from([y[0].atan2(x[0]), y[1].atan2(x[1]), y[2].atan2(x[2]), y[3].atan2(x[3])])
+        f64x4::atan2(self, x)
     }
     #[inline(always)]
     fn wrap(self) -> f64x4 {

@@ -272,6 +272,11 @@ pub struct Solver {
     /// gives up instead of leaving it ([`Solver::displacement_stage`] then
     /// halves its sub-step), and whether the latest one did.
     split_saddles: (bool, bool),
+    /// Whether the Newton solve of a sub-step gives up (as at a saddle, see
+    /// `split_saddles`) when its first iterate, the predictor's, finds the
+    /// tangent indefinite though the predictor's own was not: the sub-step
+    /// passed a bifurcation (see [`Solver::substep`]).
+    split_past_bifurcation: bool,
 }
 
 /// A residual without loads that [`Solver::newton_in`] wrote into
@@ -428,6 +433,7 @@ impl Solver {
             reuse_residual: true,
             shift_exponent: (SHIFT_EXPONENT_START, false),
             split_saddles: (false, false),
+            split_past_bifurcation: false,
             floors,
         })
     }
@@ -1204,7 +1210,7 @@ impl Solver {
             // at all should fail in about the time it did).
             let snap = dt <= dt_cap / 64.0 && dt > dt_cap / 1024.0;
             let budget = if snap { 10 * self.options.max_iterations } else { self.options.max_iterations };
-            self.split_saddles = (self.n >= SPLIT_SADDLES_VERTICES && dt > SPLIT_SADDLES_ABOVE * dt_cap && splits_left > 0, false);
+            self.split_saddles = (dt > SPLIT_SADDLES_ABOVE * dt_cap && splits_left > 0, false);
             let outcome = self.substep(q, trial, fixed, f, report, budget);
             let split = std::mem::replace(&mut self.split_saddles, (false, false)).1;
             match outcome {
@@ -1309,6 +1315,8 @@ impl Solver {
                 true
             }
         };
+        // Whether Newton starts from the tangent predictor of a stable start.
+        let mut from_stable = false;
         if factored {
             let stable = chained || self.factor.is_positive_definite();
             report.iterations += 1;
@@ -1317,6 +1325,7 @@ impl Solver {
             // by more than a radian, or one the factorisation could not
             // resolve, is dropped: Newton starts from the prescribed values.
             let usable = stable && rhs.iter().all(|v| v.is_finite()) && (self.model == ModelKind::Linear || max_rot <= 1.0);
+            from_stable = usable;
             if usable {
                 for i in 0..n3 {
                     if !fixed[i] {
@@ -1345,7 +1354,21 @@ impl Solver {
             return Err(SolveError::NotConverged { iterations: report.iterations, residual: f64::NAN });
         }
         let escapes = report.escapes;
-        self.newton_within(trial, fixed, f, report, budget)?;
+        // A predicted state whose tangent is indefinite, from a stable start:
+        // the sub-step passed a bifurcation (a rod pushed past buckling),
+        // and Newton's modified steps from there leave the saddle toward a
+        // side that round-off picks (measured: a clamped rod of 184
+        // vertices pushed toward its clamp and lowered in one step bowed
+        // down or up as atan2's last bit went, the continuous path up).
+        // On short curves the sub-step is halved instead, down to where
+        // the predictor stays stable past the bifurcation: the path is
+        // followed as a slow push would. (On long ones, where each attempt
+        // costs a factorisation of the whole chain, only at saddles with
+        // many directions down, see [`SPLIT_SADDLES_VERTICES`].)
+        self.split_past_bifurcation = from_stable && self.n < SPLIT_SADDLES_VERTICES;
+        let solved = self.newton_within(trial, fixed, f, report, budget);
+        self.split_past_bifurcation = false;
+        solved?;
         if again {
             let (left, next) = &mut self.refine_stretch;
             if refine {
@@ -1697,7 +1720,9 @@ impl Solver {
             // meets fewer, and the buckled shape it reaches is the next
             // one's start. (Not down to one: leaving a saddle that has just
             // appeared is slow too, the energy being flat to fourth order.)
-            if at_rest && saddle && self.split_saddles.0 && chain_negative.unwrap_or(self.factor.negative) >= self.options.split_saddles_from {
+            let many_ways_down = self.n >= SPLIT_SADDLES_VERTICES && at_rest && chain_negative.unwrap_or(self.factor.negative) >= self.options.split_saddles_from;
+            let past_bifurcation = done == 1 && self.split_past_bifurcation && chain_negative.is_some_and(|k| k > 0);
+            if saddle && self.split_saddles.0 && (many_ways_down || past_bifurcation) {
                 self.split_saddles.1 = true;
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
             }
@@ -2204,7 +2229,9 @@ const SPLIT_SADDLES_ABOVE: f64 = 1e-4;
 /// 10% more.
 pub const SPLIT_SADDLES_FROM: usize = 8;
 
-/// Curves from which sub-steps are split at saddles. A reviewer's fuzzing
+/// Curves from which sub-steps are split at saddles with many directions
+/// down (shorter ones are split past bifurcations, see [`Solver::substep`]).
+/// A reviewer's fuzzing
 /// (1,100 scenes; the split fired on straight rods pushed along their axis
 /// only, and every result was the same shape): on 50-400 vertices it cost
 /// up to 1.9 times the Newton iterations (mostly pinned-pinned rods pushed
