@@ -1491,14 +1491,24 @@ impl Solver {
         // acc[e]: how much further than linearised element e's chord turned
         // (the chords of local_q, read directly)
         let chord = |u: &[f64], a: usize, b: usize, q0: &[f64; 6]| (q0[3] + (u[3 * b] - u[3 * a]), q0[4] + (u[3 * b + 1] - u[3 * a + 1]));
-        for ((&(a, b), q0), out) in self.pairs.iter().zip(&self.rest_local).zip(acc.iter_mut()) {
-            let ((cx, cy), (nx, ny)) = (chord(q, a, b, q0), chord(trial, a, b, q0));
-            let (dx, dy) = (nx - cx, ny - cy);
-            // (atan2 for every turn: which side a rod pushed exactly along
-            // its axis buckles to is decided by round-off, and the paper's
-            // figure 3 script depends on it)
-            let turned = (cx * ny - cy * nx).atan2(cx * nx + cy * ny);
-            *out = turned - (cx * dy - cy * dx) / (cx * cx + cy * cy);
+        // (atan2 for every turn, four at a time as the assembly's: a turn
+        // is not small where a loop is thrown)
+        let elements = self.pairs.len();
+        for e0 in (0..elements).step_by(4) {
+            let (mut ys, mut xs) = ([0.0f64; 4], [1.0f64; 4]);
+            let mut ends = [(0.0f64, 0.0f64); 4];
+            for k in 0..4.min(elements - e0) {
+                let ((a, b), q0) = (self.pairs[e0 + k], &self.rest_local[e0 + k]);
+                let ((cx, cy), (nx, ny)) = (chord(q, a, b, q0), chord(trial, a, b, q0));
+                ys[k] = cx * ny - cy * nx;
+                xs[k] = cx * nx + cy * ny;
+                let (dx, dy) = (nx - cx, ny - cy);
+                ends[k] = (cx * dy - cy * dx, cx * cx + cy * cy);
+            }
+            let turned = wide::f64x4::from(ys).atan2(wide::f64x4::from(xs)).to_array();
+            for k in 0..4.min(elements - e0) {
+                acc[e0 + k] = turned[k] - ends[k].0 / ends[k].1;
+            }
         }
         // Per vertex, the mean over its elements, summed in their order.
         for v in 0..self.n {
