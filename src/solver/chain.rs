@@ -448,6 +448,63 @@ impl ChainFactor {
 
     /// Solves `K x = b` in place for several right-hand sides at once.
     pub fn solve_many(&self, xs: &mut [&mut [f64]]) {
+        // Four columns at a time side by side, the same bits as one by one.
+        let mut groups = xs.chunks_exact_mut(4);
+        for group in &mut groups {
+            if let [a, b, c, d] = group {
+                self.solve_four([a, b, c, d]);
+            }
+        }
+        self.solve_each(groups.into_remainder());
+    }
+
+    /// [`ChainFactor::solve_many`] of four columns in the lanes of `f64x4`,
+    /// each lane the operations of [`ChainFactor::solve_each`] in its order.
+    fn solve_four(&self, xs: [&mut &mut [f64]; 4]) {
+        use wide::f64x4;
+        let n = self.pinv.len();
+        let [a, b, c, d] = xs;
+        let lane = |a: &[f64], b: &[f64], c: &[f64], d: &[f64], i: usize| f64x4::from([a[i], b[i], c[i], d[i]]);
+        let mut prev = f64x4::ZERO;
+        for v in 0..n {
+            let pinv = &self.pinv[v];
+            let i = 3 * v;
+            let zx = lane(a, b, c, d, i) - prev;
+            let zy = lane(a, b, c, d, i + 1);
+            let zz = lane(a, b, c, d, i + 2);
+            if let Some(l) = self.l.get(v) {
+                prev = f64x4::splat(l.x) * zx + f64x4::splat(l.y) * zy + f64x4::splat(l.z) * zz;
+            }
+            let m = |r: usize, c: usize| f64x4::splat(pinv[(r, c)]);
+            let out = [
+                m(0, 0) * zx + m(0, 1) * zy + m(0, 2) * zz,
+                m(1, 0) * zx + m(1, 1) * zy + m(1, 2) * zz,
+                m(2, 0) * zx + m(2, 1) * zy + m(2, 2) * zz,
+            ];
+            for (k, o) in out.iter().enumerate() {
+                let o = o.to_array();
+                a[i + k] = o[0];
+                b[i + k] = o[1];
+                c[i + k] = o[2];
+                d[i + k] = o[3];
+            }
+        }
+        for v in (0..n.saturating_sub(1)).rev() {
+            let l = self.l[v];
+            let i = 3 * v;
+            let next = lane(a, b, c, d, i + 3);
+            for k in 0..3 {
+                let o = (lane(a, b, c, d, i + k) - f64x4::splat(l[k]) * next).to_array();
+                a[i + k] = o[0];
+                b[i + k] = o[1];
+                c[i + k] = o[2];
+                d[i + k] = o[3];
+            }
+        }
+    }
+
+    /// [`ChainFactor::solve_many`] column by column, interleaved.
+    fn solve_each(&self, xs: &mut [&mut [f64]]) {
         let n = self.pinv.len();
         // Vertex by vertex, every column at once: each column's pass is one
         // chain of dependent operations, so interleaving them overlaps the
@@ -1316,6 +1373,59 @@ mod tests {
             assert!(with.iter().any(|&x| x != 0.0));
             for i in 0..3 * n {
                 assert_eq!(with[i].to_bits(), alone[i].to_bits(), "closed {closed}, pins {pins}: dof {i}");
+            }
+        }
+    }
+
+    /// Columns solved together (four at a time side by side, the rest
+    /// interleaved) give the bits each gives solved alone, also with zeros
+    /// of either sign and entries of very different sizes.
+    #[test]
+    fn columns_solved_together_give_the_bits_they_give_alone() {
+        use crate::model::{Curve, Material, ModelKind, Point};
+        for closed in [false, true] {
+            let n = 37;
+            let pts = (0..n)
+                .map(|i| {
+                    let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                    if closed { Point::new(6.0 * a.cos(), 6.0 * a.sin()) } else { Point::new(i as f64, 0.1 * (i % 3) as f64) }
+                })
+                .collect();
+            let curve = Curve::new(pts, closed).unwrap();
+            let mut solver = crate::solver::Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+            let mut q = crate::model::State::rest(&curve).as_slice().to_vec();
+            for (i, v) in q.iter_mut().enumerate() {
+                *v += 1e-3 * ((i * 7919 % 13) as f64 - 6.0);
+            }
+            let krel = solver.chain_tangent(&q);
+            let mut held = vec![false; 3 * n];
+            held[..3].fill(true);
+            let (fixed, _) = super::chain_mask(&held, closed);
+            let mut factor = super::ChainFactor::default();
+            factor.factor_masked(&krel, &fixed, krel.max_diag()).unwrap();
+            let column = |c: usize| -> Vec<f64> {
+                (0..3 * n)
+                    .map(|i| match (i * 7 + c * 13) % 11 {
+                        0 => 0.0,
+                        1 => -0.0,
+                        k => (k as f64 - 5.0) * 10f64.powi(((i + c) % 9) as i32 - 4),
+                    })
+                    .collect()
+            };
+            for count in 1..=9 {
+                let mut cols: Vec<Vec<f64>> = (0..count).map(column).collect();
+                {
+                    let mut views: Vec<&mut [f64]> = cols.iter_mut().map(|c| c.as_mut_slice()).collect();
+                    factor.solve_many(&mut views);
+                }
+                for (c, got) in cols.iter().enumerate() {
+                    let mut alone = column(c);
+                    factor.solve_in_place(&mut alone);
+                    assert!(alone.iter().any(|x| x.abs() > 1e-3));
+                    for i in 0..3 * n {
+                        assert_eq!(got[i].to_bits(), alone[i].to_bits(), "closed {closed}, {count} columns: column {c}, dof {i}");
+                    }
+                }
             }
         }
     }
