@@ -997,11 +997,14 @@ fn a_far_push_split_at_saddles_with_many_ways_down_reaches_the_same_buckled_shap
     );
 }
 
-/// On short curves sub-steps are not split at saddles: there leaving them
+/// On short curves sub-steps are not split at saddles at rest with many
+/// ways down (`split_saddles_from` does not apply): there leaving them
 /// directly was as fast or faster (a reviewer's case: a pinned-pinned rod
 /// of 50 vertices, `corotational`, pushed 16.49% in one step took 28 Newton
 /// iterations directly and 54 split). Reference: the same solve with
-/// splitting off, which must give the same bits and the same report.
+/// that splitting off, which must give the same bits and the same report.
+/// (Short curves split past bifurcations instead, see
+/// `a_far_one_step_drag_stays_on_the_continuous_path`.)
 #[test]
 fn a_short_rod_pushed_far_is_not_split_at_saddles() {
     let n = 50;
@@ -1107,6 +1110,90 @@ fn a_far_one_step_drag_stays_on_the_continuous_path() {
             assert!(apart <= 1e-6 * curve.length(), "{what}: {apart:e} apart");
         }
     }
+}
+
+/// Splits past a bifurcation never take a sub-step below the smallest one
+/// a motion is followed with. A reviewer's case: a 41-vertex rod (EA = 100)
+/// moved 20 and 50 of its lengths along its axis while squeezed by 20%, so
+/// that its largest sub-step is a hundredth of the motion or less; splits
+/// at its buckling halved that below the floor and the motion was given up
+/// (`Unreached` at 1%), where without them it converged.
+#[test]
+fn splits_past_a_bifurcation_stop_above_the_smallest_substep() {
+    let n = 41;
+    let curve = straight(n, 0.25);
+    let len = curve.length();
+    let mat = Material { a: 100.0, ..Material::default() };
+    for far in [20.0, 50.0] {
+        let mut cons = Constraints::new();
+        cons.set(0, Dof::X, far * len);
+        cons.set(0, Dof::Y, 0.0);
+        cons.set(0, Dof::Theta, 0.0);
+        cons.set(n - 1, Dof::X, far * len + 0.8 * len);
+        cons.set(n - 1, Dof::Y, 0.0);
+        let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
+        let eq = solver.solve(step(&State::rest(&curve), &cons)).unwrap_or_else(|e| panic!("moved {far} lengths: {e}"));
+        let sway = (0..n).map(|v| eq.state.point(v).y.abs()).fold(0.0, f64::max);
+        assert!(sway > 0.1 * len, "moved {far} lengths: buckled, sway {sway}");
+        assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "moved {far} lengths: stable");
+    }
+}
+
+/// With `max_escapes` 0 a saddle is kept as an equilibrium, also on short
+/// curves: no sub-step is split past the bifurcation to leave it (found
+/// by review: a 41-vertex rod pushed 10% came back buckled).
+#[test]
+fn no_escapes_keep_the_straight_saddle_of_a_short_push() {
+    let n = 41;
+    let curve = straight(n, 0.25);
+    let len = curve.length();
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    cons.set(n - 1, Dof::X, 0.9 * len);
+    cons.set(n - 1, Dof::Y, 0.0);
+    let mut solver = Solver::new(&curve, &Material { a: 100.0, ..Material::default() }, ModelKind::Nonlinear).unwrap();
+    solver.options.max_escapes = 0;
+    let eq = solver.solve(step(&State::rest(&curve), &cons)).expect("the push converges to the saddle");
+    let sway = (0..n).map(|v| eq.state.point(v).y.abs()).fold(0.0, f64::max);
+    assert!(sway < 1e-9 * len, "still straight: sway {sway}");
+    assert!(solver.negative_eigenvalues(&eq.state, &cons).unwrap() > 0, "a saddle");
+    assert_eq!(eq.report.substeps, 1, "{:?}", eq.report);
+}
+
+/// A rod whose free end is turned twice round and pushed halfway to its
+/// clamp in one step keeps both turns: no vertex's rotation ends a turn off
+/// its chord's (found by review: before sub-steps were split past
+/// bifurcations, one vertex sat 6.29 radians off, the energy that of a
+/// single turn).
+#[test]
+fn a_tip_turned_twice_and_pushed_keeps_both_turns() {
+    let n = 120;
+    let curve = straight(n, 1.0);
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    cons.set(n - 1, Dof::Theta, 2.0 * TAU);
+    cons.set(n - 1, Dof::X, 0.5 * curve.length());
+    cons.set(n - 1, Dof::Y, 0.0);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let eq = solver.solve(step(&State::rest(&curve), &cons)).expect("the twist and push converge");
+    // the chords' angles unwrapped along the rod, against the rotations
+    let mut phi = 0.0f64;
+    let mut worst = 0.0f64;
+    for e in 0..n - 1 {
+        let d = eq.state.point(e + 1) - eq.state.point(e);
+        let mut a = d.y.atan2(d.x);
+        while a - phi > std::f64::consts::PI {
+            a -= TAU;
+        }
+        while a - phi < -std::f64::consts::PI {
+            a += TAU;
+        }
+        phi = a;
+        for v in [e, e + 1] {
+            worst = worst.max((eq.state.theta(v) - phi).abs());
+        }
+    }
+    assert!(worst < 1.0, "a rotation {worst} off its chord's");
 }
 
 /// Drag steps that continue a motion start from a second-order predictor:

@@ -1187,6 +1187,8 @@ impl Solver {
         // meeting them costs at most this many sub-steps more than before)
         let mut splits_left = MAX_SADDLE_SPLITS;
         let dt_min = smallest_substep(self.slender);
+        // (nor does a split take a sub-step below the smallest one)
+        let split_above = (SPLIT_SADDLES_ABOVE * dt_cap).max(2.0 * dt_min);
         while t < 1.0 {
             if report.substeps >= self.options.max_substeps || dt < dt_min {
                 return Err(match last_error {
@@ -1210,9 +1212,13 @@ impl Solver {
             // at all should fail in about the time it did).
             let snap = dt <= dt_cap / 64.0 && dt > dt_cap / 1024.0;
             let budget = if snap { 10 * self.options.max_iterations } else { self.options.max_iterations };
-            self.split_saddles = (dt > SPLIT_SADDLES_ABOVE * dt_cap && splits_left > 0, false);
+            self.split_saddles = (dt > split_above && splits_left > 0, false);
+            // (short curves split past bifurcations, see [`Solver::substep`];
+            // not where saddles are to be kept, `max_escapes` 0)
+            self.split_past_bifurcation = self.n < SPLIT_SADDLES_VERTICES && self.options.max_escapes > 0;
             let outcome = self.substep(q, trial, fixed, f, report, budget);
             let split = std::mem::replace(&mut self.split_saddles, (false, false)).1;
+            self.split_past_bifurcation = false;
             match outcome {
                 Err(_) if split => {
                     // (an attempt split at a saddle is not one of the path's
@@ -1362,13 +1368,18 @@ impl Solver {
         // down or up as atan2's last bit went, the continuous path up).
         // On short curves the sub-step is halved instead, down to where
         // the predictor stays stable past the bifurcation: the path is
-        // followed as a slow push would. (On long ones, where each attempt
-        // costs a factorisation of the whole chain, only at saddles with
-        // many directions down, see [`SPLIT_SADDLES_VERTICES`].)
-        self.split_past_bifurcation = from_stable && self.n < SPLIT_SADDLES_VERTICES;
-        let solved = self.newton_within(trial, fixed, f, report, budget);
-        self.split_past_bifurcation = false;
-        solved?;
+        // followed as a slow push would (the 184-vertex drag: 16 sub-steps
+        // and 103 iterations, against 1 and 40). A push exactly along the
+        // rod's axis has no side: its predictor stays straight however
+        // small the sub-step, which is halved down to the split's bound
+        // before round-off picks the side as before (a reviewer measured
+        // 110-140 iterations where 13-55 were taken). The inertia is the
+        // chain solve's, or the plain elimination's where that takes the
+        // mask (accurate on short curves). (On long curves, where each
+        // attempt costs a factorisation of the whole chain, only at saddles
+        // with many directions down, see [`SPLIT_SADDLES_VERTICES`].)
+        self.split_past_bifurcation &= from_stable;
+        self.newton_within(trial, fixed, f, report, budget)?;
         if again {
             let (left, next) = &mut self.refine_stretch;
             if refine {
@@ -1731,7 +1742,7 @@ impl Solver {
             // one's start. (Not down to one: leaving a saddle that has just
             // appeared is slow too, the energy being flat to fourth order.)
             let many_ways_down = self.n >= SPLIT_SADDLES_VERTICES && at_rest && chain_negative.unwrap_or(self.factor.negative) >= self.options.split_saddles_from;
-            let past_bifurcation = done == 1 && self.split_past_bifurcation && chain_negative.is_some_and(|k| k > 0);
+            let past_bifurcation = done == 1 && self.split_past_bifurcation;
             if saddle && self.split_saddles.0 && (many_ways_down || past_bifurcation) {
                 self.split_saddles.1 = true;
                 return Err(SolveError::NotConverged { iterations: report.iterations, residual: res.max_abs });
@@ -2225,9 +2236,11 @@ const LONG_CURVE: usize = 1000;
 /// diagonal.
 const SHIFT_EXPONENT_START: i32 = -6;
 
-/// Sub-steps larger than this fraction of the largest one are halved where
-/// they end at a saddle with [`SolverOptions::split_saddles_from`] or more
-/// directions of negative curvature (see [`Solver::newton_in`]).
+/// Sub-steps larger than this fraction of the largest one (and than twice
+/// the smallest, [`smallest_substep`]) are halved where they end at a
+/// saddle with [`SolverOptions::split_saddles_from`] or more directions of
+/// negative curvature, or on short curves past a bifurcation (see
+/// [`Solver::newton_in`], [`Solver::substep`]).
 const SPLIT_SADDLES_ABOVE: f64 = 1e-4;
 
 /// Directions of negative curvature from which a saddle at rest splits its
@@ -2264,9 +2277,14 @@ const SPLIT_SADDLES_VERTICES: usize = 500;
 /// in all, the same shape as 10,000 and 20,000 vertices reach), and 50,000
 /// converge too (1,722). The floor there, 1.1e-9, is the old ratio at 1,000
 /// vertices carried over, not a measured need. A motion that converged
-/// before is solved exactly as before: this only lets halving go on where
-/// it used to give up (each attempt within the Newton budget, the sub-steps
-/// within `max_substeps`; Esc or play's `--timeout` cancel).
+/// before this floor was lowered is solved as it was: it only lets halving
+/// go on where it used to give up (each attempt within the Newton budget,
+/// the sub-steps within `max_substeps`; Esc or play's `--timeout` cancel).
+/// Splits at saddles and past bifurcations stop at twice this size, so that
+/// they never end a motion a sub-step could still follow (a reviewer's
+/// 41-vertex rod moved 20 lengths sideways while squeezed 20%: its
+/// largest sub-step is a hundredth of the motion, and splits past the
+/// buckling halved it below this floor, where the motion was given up).
 fn smallest_substep(slender: f64) -> f64 {
     let reference = 1.0 / 3.0 / (999.0f64 * 999.0);
     (1e-6 * (slender / reference).min(1.0)).max(1e-12)
