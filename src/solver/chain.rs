@@ -1338,22 +1338,9 @@ mod tests {
     /// than columns of one pass would hold alike.
     #[test]
     fn a_right_hand_side_solved_with_the_columns_gives_the_bits_it_gives_alone() {
-        use crate::model::{Curve, Material, ModelKind, Point};
         for (closed, hold_rotation, pins) in [(false, true, 1), (false, false, 3), (true, false, 2), (true, true, 6)] {
             let n = 40;
-            let pts = (0..n)
-                .map(|i| {
-                    let a = i as f64 / n as f64 * std::f64::consts::TAU;
-                    if closed { Point::new(6.0 * a.cos(), 6.0 * a.sin()) } else { Point::new(i as f64, 0.1 * (i % 3) as f64) }
-                })
-                .collect();
-            let curve = Curve::new(pts, closed).unwrap();
-            let mut solver = crate::solver::Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
-            let mut q = crate::model::State::rest(&curve).as_slice().to_vec();
-            for (i, v) in q.iter_mut().enumerate() {
-                *v += 1e-3 * ((i * 7919 % 13) as f64 - 6.0);
-            }
-            let krel = solver.chain_tangent(&q);
+            let krel = bent_tangent(n, closed);
             let mut fixed = vec![false; 3 * n];
             fixed[0] = true;
             fixed[1] = true;
@@ -1377,27 +1364,33 @@ mod tests {
         }
     }
 
+    /// The chain tangent of a curve of `n` vertices (a ring of radius 6, or
+    /// a zigzag line of unit steps) at a state perturbed from rest.
+    fn bent_tangent(n: usize, closed: bool) -> ChainTangent {
+        use crate::model::{Curve, Material, ModelKind, Point};
+        let pts = (0..n)
+            .map(|i| {
+                let a = i as f64 / n as f64 * std::f64::consts::TAU;
+                if closed { Point::new(6.0 * a.cos(), 6.0 * a.sin()) } else { Point::new(i as f64, 0.1 * (i % 3) as f64) }
+            })
+            .collect();
+        let curve = Curve::new(pts, closed).unwrap();
+        let mut solver = crate::solver::Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+        let mut q = crate::model::State::rest(&curve).as_slice().to_vec();
+        for (i, v) in q.iter_mut().enumerate() {
+            *v += 1e-3 * ((i * 7919 % 13) as f64 - 6.0);
+        }
+        solver.chain_tangent(&q)
+    }
+
     /// Columns solved together (four at a time side by side, the rest
     /// interleaved) give the bits each gives solved alone, also with zeros
     /// of either sign and entries of very different sizes.
     #[test]
     fn columns_solved_together_give_the_bits_they_give_alone() {
-        use crate::model::{Curve, Material, ModelKind, Point};
         for closed in [false, true] {
             let n = 37;
-            let pts = (0..n)
-                .map(|i| {
-                    let a = i as f64 / n as f64 * std::f64::consts::TAU;
-                    if closed { Point::new(6.0 * a.cos(), 6.0 * a.sin()) } else { Point::new(i as f64, 0.1 * (i % 3) as f64) }
-                })
-                .collect();
-            let curve = Curve::new(pts, closed).unwrap();
-            let mut solver = crate::solver::Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
-            let mut q = crate::model::State::rest(&curve).as_slice().to_vec();
-            for (i, v) in q.iter_mut().enumerate() {
-                *v += 1e-3 * ((i * 7919 % 13) as f64 - 6.0);
-            }
-            let krel = solver.chain_tangent(&q);
+            let krel = bent_tangent(n, closed);
             let mut held = vec![false; 3 * n];
             held[..3].fill(true);
             let (fixed, _) = super::chain_mask(&held, closed);
