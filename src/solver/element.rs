@@ -13,7 +13,7 @@
 //! ```
 //!
 //! where `phi` is the chord's angle and `phi0` its rest angle (`alpha`, the
-//! chord's turn, is taken in `(-pi, pi]`: the wrap makes any multiple of
+//! chord's turn, is taken in `[-pi, pi]`: the wrap makes any multiple of
 //! `2 pi` the same). The relative
 //! rotations `tbk` are wrapped to `(-pi, pi]` so that a vertex rotation past
 //! `2 pi` (loops) never shows up as strain. The strain energy is
@@ -80,7 +80,7 @@ impl ElementRest {
 }
 
 /// The angle of the chord `(dx, dy)` from the unit direction `dir`, in
-/// `(-pi, pi]`.
+/// `[-pi, pi]` (`-pi` for a cross component of `-0`).
 #[inline(always)]
 fn turn_from<L: Lanes>(c: L, s: L, dx: L, dy: L) -> L {
     (c * dy - s * dx).atan2(c * dx + s * dy)
@@ -101,7 +101,8 @@ fn turn_from<L: Lanes>(c: L, s: L, dx: L, dy: L) -> L {
 pub trait Lanes: Copy + Add<Output = Self> + Sub<Output = Self> + Mul<Output = Self> + Div<Output = Self> + Neg<Output = Self> + AddAssign {
     fn splat(x: f64) -> Self;
     fn sqrt(self) -> Self;
-    /// The angle of `(x, self)` in `(-pi, pi]`.
+    /// The angle of `(x, self)` in `[-pi, pi]` (`-pi` for `self` `-0` and
+    /// `x` negative, as the standard library's).
     fn atan2(self, x: Self) -> Self;
     /// [`wrap_angle`] of each lane.
     fn wrap(self) -> Self;
