@@ -766,7 +766,11 @@ fn a_short_indefinite_drag_reports_no_false_equilibrium() {
 /// plain elimination's inertia disagrees. The plain steps turned vertices
 /// by up to 1e200 radians before the shifted chain step existed: 3 sub-steps
 /// and 105 iterations. Now one sub-step suffices, and the equilibrium
-/// reached is stable.
+/// reached is stable. That is with the sub-step left whole past the
+/// bifurcation, to test the Newton steps there: the equilibrium they reach
+/// is 0.8% higher in energy than the continuous path's (up to 5.2 apart).
+/// By default the sub-step is split past the bifurcation (15 sub-steps,
+/// 102 iterations), and the pull ends where the same pull in 30 steps does.
 #[test]
 fn a_fine_rod_pulled_into_buckling_converges_in_one_substep() {
     let n = 3001;
@@ -774,6 +778,7 @@ fn a_fine_rod_pulled_into_buckling_converges_in_one_substep() {
     let curve = Curve::new((0..n).map(|i| Point::new(i as f64 * h, 0.0)).collect(), false).unwrap();
     let material = Material { e: 1.0, g: 1.0, a: 100.0, i: 1.0, theory: flexcurve::model::Theory::EulerBernoulli };
     let mut solver = Solver::new(&curve, &material, ModelKind::Nonlinear).unwrap();
+    solver.options.split_past_bifurcations = false;
     let mut cons = Constraints::new();
     clamp(&mut cons, &curve, 0);
     clamp(&mut cons, &curve, n - 1);
@@ -784,6 +789,20 @@ fn a_fine_rod_pulled_into_buckling_converges_in_one_substep() {
     assert_eq!(eq.report.substeps, 1, "{:?}", eq.report);
     assert!(eq.report.iterations < 50, "{:?}", eq.report);
     assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "the equilibrium is stable");
+    let mut split = Solver::new(&curve, &material, ModelKind::Nonlinear).unwrap();
+    let by_default = split.solve(step(&State::rest(&curve), &cons)).expect("the split pull converges");
+    assert_eq!(split.negative_eigenvalues(&by_default.state, &cons), Ok(0), "the split one's is stable");
+    let mut path = Solver::new(&curve, &material, ModelKind::Nonlinear).unwrap();
+    let mut state = State::rest(&curve);
+    let (x0, k) = (curve.points()[m].x, 30);
+    for i in 1..=k {
+        let s = i as f64 / k as f64;
+        cons.set(m, Dof::X, x0 - s * 0.6);
+        cons.set(m, Dof::Y, s * 2.0);
+        state = path.solve(step(&state, &cons)).expect("a step of the path converges").state;
+    }
+    let apart = (0..n).map(|v| (by_default.state.point(v) - state.point(v)).norm()).fold(0.0, f64::max);
+    assert!(apart < 1e-6, "the split pull ends on the path: {apart:e} apart ({:?})", by_default.report);
 }
 
 // A twisted, dragged end that snaps: a sub-step is rejected (a jump) and
@@ -960,7 +979,8 @@ fn inertia_query_refuses_a_free_rigid_motion() {
 /// saddle directly. Both must reach the same stable shape (up to the side it
 /// buckles to), and the split path must take fewer Newton iterations (the
 /// direct one wrinkles the rod and then crawls through the shapes between;
-/// measured 125 against 240).
+/// measured 125 against 240). (Both with the sub-steps left whole past the
+/// first bifurcation, which by default splits them before either, in 154.)
 #[test]
 fn a_far_push_split_at_saddles_with_many_ways_down_reaches_the_same_buckled_shape_sooner() {
     let n = 1000;
@@ -970,6 +990,7 @@ fn a_far_push_split_at_saddles_with_many_ways_down_reaches_the_same_buckled_shap
     let push = |split_from: usize| {
         let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
         solver.options.split_saddles_from = split_from;
+        solver.options.split_past_bifurcations = false;
         let eq = solver.solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &[] }).expect("the push converges");
         assert!(eq.report.converged);
         assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "a stable equilibrium (split from {split_from})");

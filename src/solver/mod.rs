@@ -74,6 +74,11 @@ pub struct SolverOptions {
     /// instead of being left, on curves of 500 vertices or more (see
     /// [`SPLIT_SADDLES_FROM`], the default); `usize::MAX`: never.
     pub split_saddles_from: usize,
+    /// Whether a sub-step whose predicted state is a saddle, though its
+    /// predictor's tangent was positive definite, is halved (the sub-step
+    /// passed a bifurcation: see [`Solver::substep`]); off, Newton leaves the
+    /// saddle from there. Never with `max_escapes` 0.
+    pub split_past_bifurcations: bool,
     /// Whether a sub-step's predictor reuses the factor of the Newton
     /// iteration that led to its start (saving a factorisation per drag
     /// step) instead of factoring the tangent there.
@@ -104,6 +109,7 @@ impl Default for SolverOptions {
             max_move_step: 0.1,
             max_escapes: 20,
             split_saddles_from: SPLIT_SADDLES_FROM,
+            split_past_bifurcations: true,
             reuse_factor: true,
             second_order_predictor: true,
             plain_elimination: chain::PlainLimits::default(),
@@ -1213,9 +1219,9 @@ impl Solver {
             let snap = dt <= dt_cap / 64.0 && dt > dt_cap / 1024.0;
             let budget = if snap { 10 * self.options.max_iterations } else { self.options.max_iterations };
             self.split_saddles = (dt > split_above && splits_left > 0, false);
-            // (short curves split past bifurcations, see [`Solver::substep`];
-            // not where saddles are to be kept, `max_escapes` 0)
-            self.split_past_bifurcation = self.n < SPLIT_SADDLES_VERTICES && self.options.max_escapes > 0;
+            // (past bifurcations too, see [`Solver::substep`]; not where
+            // saddles are to be kept, `max_escapes` 0)
+            self.split_past_bifurcation = self.options.split_past_bifurcations && self.options.max_escapes > 0;
             let outcome = self.substep(q, trial, fixed, f, report, budget);
             let split = std::mem::replace(&mut self.split_saddles, (false, false)).1;
             self.split_past_bifurcation = false;
@@ -1365,19 +1371,21 @@ impl Solver {
         // and Newton's modified steps from there leave the saddle toward a
         // side that round-off picks (measured: a clamped rod of 184
         // vertices pushed toward its clamp and lowered in one step bowed
-        // down or up as atan2's last bit went, the continuous path up).
-        // On short curves the sub-step is halved instead, down to where
+        // down or up as atan2's last bit went, the continuous path up; a
+        // newcomer found 7 of 18 lowered pushes of a 500-vertex rod bowed
+        // the wrong way). The sub-step is halved instead, down to where
         // the predictor stays stable past the bifurcation: the path is
         // followed as a slow push would (the 184-vertex drag: 16 sub-steps
-        // and 103 iterations, against 1 and 40). A push exactly along the
+        // and 103 iterations, against 1 and 40; pushes of 500 and 700
+        // vertices 75-290 iterations, against 150-380). A push exactly along the
         // rod's axis has no side: its predictor stays straight however
         // small the sub-step, which is halved down to the split's bound
         // before round-off picks the side as before (a reviewer measured
         // 110-140 iterations where 13-55 were taken). The inertia is the
         // chain solve's, or the plain elimination's where that takes the
-        // mask (accurate on short curves). (On long curves, where each
-        // attempt costs a factorisation of the whole chain, only at saddles
-        // with many directions down, see [`SPLIT_SADDLES_VERTICES`].)
+        // mask. (Long curves also split at saddles at rest with many
+        // directions down, see [`SPLIT_SADDLES_VERTICES`]: a sub-step
+        // whose predictor is indefinite already is not split here.)
         self.split_past_bifurcation &= from_stable;
         self.newton_within(trial, fixed, f, report, budget)?;
         if again {
@@ -2252,9 +2260,9 @@ const SPLIT_SADDLES_ABOVE: f64 = 1e-4;
 /// 10% more.
 pub const SPLIT_SADDLES_FROM: usize = 8;
 
-/// Curves from which sub-steps are split at saddles with many directions
-/// down (shorter ones are split past bifurcations, see [`Solver::substep`]).
-/// A reviewer's fuzzing
+/// Curves from which sub-steps are split at saddles at rest with many
+/// directions down (every curve's are split past bifurcations, see
+/// [`Solver::substep`]). A reviewer's fuzzing
 /// (1,100 scenes; the split fired on straight rods pushed along their axis
 /// only, and every result was the same shape): on 50-400 vertices it cost
 /// up to 1.9 times the Newton iterations (mostly pinned-pinned rods pushed
