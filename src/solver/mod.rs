@@ -1219,12 +1219,8 @@ impl Solver {
             let snap = dt <= dt_cap / 64.0 && dt > dt_cap / 1024.0;
             let budget = if snap { 10 * self.options.max_iterations } else { self.options.max_iterations };
             self.split_saddles = (dt > split_above && splits_left > 0, false);
-            // (past bifurcations too, see [`Solver::substep`]; not where
-            // saddles are to be kept, `max_escapes` 0)
-            self.split_past_bifurcation = self.options.split_past_bifurcations && self.options.max_escapes > 0;
             let outcome = self.substep(q, trial, fixed, f, report, budget);
             let split = std::mem::replace(&mut self.split_saddles, (false, false)).1;
-            self.split_past_bifurcation = false;
             match outcome {
                 Err(_) if split => {
                     // (an attempt split at a saddle is not one of the path's
@@ -1385,9 +1381,12 @@ impl Solver {
         // chain solve's, or the plain elimination's where that takes the
         // mask. (Long curves also split at saddles at rest with many
         // directions down, see [`SPLIT_SADDLES_VERTICES`]: a sub-step
-        // whose predictor is indefinite already is not split here.)
-        self.split_past_bifurcation &= from_stable;
-        self.newton_within(trial, fixed, f, report, budget)?;
+        // whose predictor is indefinite already is not split here; nor where
+        // saddles are to be kept, `max_escapes` 0.)
+        self.split_past_bifurcation = from_stable && self.options.split_past_bifurcations && self.options.max_escapes > 0;
+        let solved = self.newton_within(trial, fixed, f, report, budget);
+        self.split_past_bifurcation = false;
+        solved?;
         if again {
             let (left, next) = &mut self.refine_stretch;
             if refine {
@@ -2247,7 +2246,7 @@ const SHIFT_EXPONENT_START: i32 = -6;
 /// Sub-steps larger than this fraction of the largest one (and than twice
 /// the smallest, [`smallest_substep`]) are halved where they end at a
 /// saddle with [`SolverOptions::split_saddles_from`] or more directions of
-/// negative curvature, or on short curves past a bifurcation (see
+/// negative curvature, or past a bifurcation (see
 /// [`Solver::newton_in`], [`Solver::substep`]).
 const SPLIT_SADDLES_ABOVE: f64 = 1e-4;
 
