@@ -460,45 +460,37 @@ impl ChainFactor {
 
     /// [`ChainFactor::solve_many`] of four columns in the lanes of `f64x4`,
     /// each lane the operations of [`ChainFactor::solve_each`] in its order.
-    fn solve_four(&self, xs: [&mut &mut [f64]; 4]) {
+    fn solve_four(&self, mut xs: [&mut &mut [f64]; 4]) {
         use wide::f64x4;
         let n = self.pinv.len();
-        let [a, b, c, d] = xs;
-        let lane = |a: &[f64], b: &[f64], c: &[f64], d: &[f64], i: usize| f64x4::from([a[i], b[i], c[i], d[i]]);
+        let gather = |xs: &[&mut &mut [f64]; 4], i: usize| f64x4::from([xs[0][i], xs[1][i], xs[2][i], xs[3][i]]);
+        let scatter = |xs: &mut [&mut &mut [f64]; 4], i: usize, v: f64x4| {
+            for (x, v) in xs.iter_mut().zip(v.to_array()) {
+                x[i] = v;
+            }
+        };
         let mut prev = f64x4::ZERO;
         for v in 0..n {
             let pinv = &self.pinv[v];
             let i = 3 * v;
-            let zx = lane(a, b, c, d, i) - prev;
-            let zy = lane(a, b, c, d, i + 1);
-            let zz = lane(a, b, c, d, i + 2);
+            let zx = gather(&xs, i) - prev;
+            let zy = gather(&xs, i + 1);
+            let zz = gather(&xs, i + 2);
             if let Some(l) = self.l.get(v) {
                 prev = f64x4::splat(l.x) * zx + f64x4::splat(l.y) * zy + f64x4::splat(l.z) * zz;
             }
             let m = |r: usize, c: usize| f64x4::splat(pinv[(r, c)]);
-            let out = [
-                m(0, 0) * zx + m(0, 1) * zy + m(0, 2) * zz,
-                m(1, 0) * zx + m(1, 1) * zy + m(1, 2) * zz,
-                m(2, 0) * zx + m(2, 1) * zy + m(2, 2) * zz,
-            ];
-            for (k, o) in out.iter().enumerate() {
-                let o = o.to_array();
-                a[i + k] = o[0];
-                b[i + k] = o[1];
-                c[i + k] = o[2];
-                d[i + k] = o[3];
+            for r in 0..3 {
+                scatter(&mut xs, i + r, m(r, 0) * zx + m(r, 1) * zy + m(r, 2) * zz);
             }
         }
         for v in (0..n.saturating_sub(1)).rev() {
             let l = self.l[v];
             let i = 3 * v;
-            let next = lane(a, b, c, d, i + 3);
+            let next = gather(&xs, i + 3);
             for k in 0..3 {
-                let o = (lane(a, b, c, d, i + k) - f64x4::splat(l[k]) * next).to_array();
-                a[i + k] = o[0];
-                b[i + k] = o[1];
-                c[i + k] = o[2];
-                d[i + k] = o[3];
+                let x = gather(&xs, i + k) - f64x4::splat(l[k]) * next;
+                scatter(&mut xs, i + k, x);
             }
         }
     }
