@@ -5,7 +5,7 @@ mod support;
 use flexcurve::model::{Constraints, Dof, Load, Material, ModelKind, State, Theory, Vector};
 use flexcurve::solver::{Solver, Step};
 use std::f64::consts::{PI, TAU};
-use support::{clamp, pinned_column, straight};
+use support::{clamp, pinned_column, straight, sway};
 
 fn solve_cantilever(n: usize, len: f64, mat: Material, model: ModelKind, load: Load) -> (State, Solver) {
     let curve = straight(n, len / (n - 1) as f64);
@@ -239,7 +239,7 @@ fn column_pushed_in_one_step_is_the_elastica(n: usize, material: &Material, refe
     let rest = State::rest(&curve);
     let eq = solver.solve(Step { from: &rest, from_loads: &[], constraints: &cons, loads: &[] }).expect("the push converges");
     assert!(eq.report.converged);
-    let sway = (0..n).map(|v| eq.state.point(v).y.abs()).fold(0.0, f64::max) / len;
+    let sway = sway(&eq.state) / len;
     eprintln!("{n} vertices: sway / L {sway} (elastica {reference}); {:?}", eq.report);
     assert!((sway - reference).abs() < 5e-5, "{n} vertices: sway / L {sway} against the elastica's {reference}");
     assert!((solver.rod_length(&eq.state) / len - 1.0).abs() < 1e-4, "{n} vertices: the length is kept");

@@ -7,7 +7,7 @@ mod support;
 use flexcurve::model::{Constraints, Curve, Dof, Load, Material, ModelError, ModelKind, Point, State, Vector};
 use flexcurve::solver::{SolveError, Solver, SolverOptions, Step};
 use std::f64::consts::TAU;
-use support::{clamp, pinned_column, straight};
+use support::{apart, clamp, pinned_column, straight, sway};
 
 fn step<'a>(from: &'a State, constraints: &'a Constraints) -> Step<'a> {
     Step { from, from_loads: &[], constraints, loads: &[] }
@@ -54,7 +54,7 @@ fn full_length_drag_in_one_step_converges() {
         c.set(n - 1, Dof::Y, start.y + t * (target.y - start.y));
         st = solver.solve(step(&st, &c)).expect("small steps converge").state;
     }
-    let diff = (0..n).map(|i| (st.point(i) - one.state.point(i)).norm()).fold(0.0, f64::max);
+    let diff = apart(&st, &one.state);
     assert!(diff < 1e-6 * len, "one-step and incremental drags differ by {diff}");
     // a stable equilibrium, and the rod kept its length
     assert_eq!(solver.negative_eigenvalues(&one.state, &cons), Ok(0));
@@ -81,7 +81,7 @@ fn pushing_toward_the_clamp_buckles_sideways() {
         cons.set(n - 1, Dof::Y, 0.0);
         let rest = State::rest(&curve);
         let eq = solver.solve(step(&rest, &cons)).expect("buckling converges");
-        let sway = (0..n).map(|i| eq.state.point(i).y.abs()).fold(0.0, f64::max);
+        let sway = sway(&eq.state);
         assert!(sway > 0.2 * len, "{model:?}: the column must buckle sideways (max |y| = {sway})");
         assert!((solver.rod_length(&eq.state) - len).abs() < 0.01 * len, "{model:?}: length must be kept");
         assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "{model:?}: stable equilibrium");
@@ -105,7 +105,7 @@ fn a_third_of_the_length_in_one_push_buckles() {
     cons.set(n - 1, Dof::X, len * 2.0 / 3.0);
     cons.set(n - 1, Dof::Y, 0.0);
     let eq = solver.solve(step(&State::rest(&curve), &cons)).expect("one push converges");
-    let sway = (0..n).map(|i| eq.state.point(i).y.abs()).fold(0.0, f64::max);
+    let sway = sway(&eq.state);
     assert!(sway > 0.2 * len, "max |y| = {sway}");
     assert!((solver.rod_length(&eq.state) - len).abs() < 0.01 * len);
     assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0));
@@ -128,7 +128,7 @@ fn a_full_twist_between_two_clamps_throws_a_loop() {
     assert!(max_residual_free(&mut solver, &eq.state, &cons) < 1e-8);
     assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0));
     // the rod left its straight line: it looped out of it
-    let sway = (0..n).map(|i| eq.state.point(i).y.abs()).fold(0.0, f64::max);
+    let sway = sway(&eq.state);
     assert!(sway > 1.0, "max |y| = {sway}");
 }
 
@@ -801,7 +801,7 @@ fn a_fine_rod_pulled_into_buckling_converges_in_one_substep() {
         cons.set(m, Dof::Y, s * 2.0);
         state = path.solve(step(&state, &cons)).expect("a step of the path converges").state;
     }
-    let apart = (0..n).map(|v| (by_default.state.point(v) - state.point(v)).norm()).fold(0.0, f64::max);
+    let apart = apart(&by_default.state, &state);
     assert!(apart < 1e-6, "the split pull ends on the path: {apart:e} apart ({:?})", by_default.report);
 }
 
@@ -1008,7 +1008,7 @@ fn a_far_push_split_at_saddles_with_many_ways_down_reaches_the_same_buckled_shap
         })
         .fold(0.0, f64::max);
     assert!(apart < 1e-6 * len, "the same buckled shape: {apart} apart");
-    let sway = (0..n).map(|v| split.state.point(v).y.abs()).fold(0.0, f64::max) / len;
+    let sway = sway(&split.state) / len;
     assert!(sway > 0.15, "buckled (sway / L {sway})");
     assert!(
         split.report.iterations < direct.report.iterations,
@@ -1044,7 +1044,7 @@ fn a_short_rod_pushed_far_is_not_split_at_saddles() {
         eq
     };
     let (default, direct) = (push(SolverOptions::default().split_saddles_from), push(usize::MAX));
-    assert!(default.state.points().iter().map(|p| p.y.abs()).fold(0.0, f64::max) > 5.0, "buckled");
+    assert!(sway(&default.state) > 5.0, "buckled");
     assert_eq!(default.report, direct.report);
     assert_eq!(default.state, direct.state);
 }
@@ -1127,7 +1127,7 @@ fn a_far_one_step_drag_stays_on_the_continuous_path() {
             let got = one.strain_energy(far.state.as_slice());
             let what = format!("points summed {summed}, target off by ({dx}, {dy}) units in the last place");
             assert!((got - reference).abs() <= 1e-8 * reference, "{what}: energy {got:e} against the continuous path's {reference:e}");
-            let apart = (0..n).map(|v| (far.state.point(v) - state.point(v)).norm()).fold(0.0, f64::max);
+            let apart = apart(&far.state, &state);
             assert!(apart <= 1e-6 * curve.length(), "{what}: {apart:e} apart");
         }
     }
@@ -1154,7 +1154,7 @@ fn splits_past_a_bifurcation_stop_above_the_smallest_substep() {
         cons.set(n - 1, Dof::Y, 0.0);
         let mut solver = Solver::new(&curve, &mat, ModelKind::Nonlinear).unwrap();
         let eq = solver.solve(step(&State::rest(&curve), &cons)).unwrap_or_else(|e| panic!("moved {far} lengths: {e}"));
-        let sway = (0..n).map(|v| eq.state.point(v).y.abs()).fold(0.0, f64::max);
+        let sway = sway(&eq.state);
         assert!(sway > 0.1 * len, "moved {far} lengths: buckled, sway {sway}");
         assert_eq!(solver.negative_eigenvalues(&eq.state, &cons), Ok(0), "moved {far} lengths: stable");
     }
@@ -1175,7 +1175,7 @@ fn no_escapes_keep_the_straight_saddle_of_a_short_push() {
     let mut solver = Solver::new(&curve, &Material { a: 100.0, ..Material::default() }, ModelKind::Nonlinear).unwrap();
     solver.options.max_escapes = 0;
     let eq = solver.solve(step(&State::rest(&curve), &cons)).expect("the push converges to the saddle");
-    let sway = (0..n).map(|v| eq.state.point(v).y.abs()).fold(0.0, f64::max);
+    let sway = sway(&eq.state);
     assert!(sway < 1e-9 * len, "still straight: sway {sway}");
     assert!(solver.negative_eigenvalues(&eq.state, &cons).unwrap() > 0, "a saddle");
     assert_eq!(eq.report.substeps, 1, "{:?}", eq.report);
@@ -1259,7 +1259,7 @@ fn continued_drags_start_from_a_second_order_predictor() {
         let (a, b) = (count(&plain, 3, 12), count(&corrected, 3, 12));
         assert!(b + 6 <= a, "closed {closed}: iterations {a} with the tangent predictor, {b} corrected");
         for (k, ((_, x), (_, y))) in plain.iter().zip(&corrected).enumerate() {
-            let apart = (0..curve.vertex_count()).map(|i| (x.point(i) - y.point(i)).norm()).fold(0.0, f64::max);
+            let apart = apart(&x, &y);
             assert!(apart <= 1e-7, "closed {closed}, step {k}: {apart:e} apart");
         }
         assert!(count(&corrected, 0, 24) < count(&plain, 0, 24));
@@ -1348,7 +1348,7 @@ fn drag_alike(n: usize, pins: &[usize], tested: &mut Solver, reference: &mut Sol
         let eb = reference.solve(step(&b, &cons)).expect("the reference solve converges");
         iterations.push((ea.report.iterations, eb.report.iterations));
         (a, b) = (ea.state, eb.state);
-        let apart = (0..n).map(|v| (a.point(v) - b.point(v)).norm()).fold(0.0, f64::max);
+        let apart = apart(&a, &b);
         assert!(apart <= 1e-9 * n as f64, "step {s}: {apart:e} apart");
         assert!(max_residual_free(tested, &a, &cons) <= 1e-9, "step {s}");
         for &v in pins {

@@ -2,7 +2,7 @@
 //! curve builders.
 #![allow(dead_code)]
 
-use flexcurve::model::{Constraints, Curve, Dof, Point};
+use flexcurve::model::{Constraints, Curve, Dof, Point, State};
 
 /// A small deterministic generator (SplitMix64), so tests need no seed file.
 pub struct Rng(u64);
@@ -47,6 +47,17 @@ pub fn pinned_column(n: usize, ratio: f64) -> (Curve, Constraints) {
     cons.set(n - 1, Dof::X, ratio * (n - 1) as f64);
     cons.set(n - 1, Dof::Y, 0.0);
     (curve, cons)
+}
+
+/// How far the curve of `s` strays from the x axis: the largest |y|.
+pub fn sway(s: &State) -> f64 {
+    (0..s.vertex_count()).map(|v| s.point(v).y.abs()).fold(0.0, f64::max)
+}
+
+/// How far apart two states of one curve are: the largest distance between
+/// a vertex's two places.
+pub fn apart(a: &State, b: &State) -> f64 {
+    (0..a.vertex_count()).map(|v| (a.point(v) - b.point(v)).norm()).fold(0.0, f64::max)
 }
 
 /// Signed turning angle of the polyline at each interior vertex (every
