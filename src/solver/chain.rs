@@ -448,40 +448,61 @@ impl ChainFactor {
 
     /// Solves `K x = b` in place for several right-hand sides at once.
     pub fn solve_many(&self, xs: &mut [&mut [f64]]) {
-        // Four columns at a time side by side, the same bits as one by one.
-        let mut groups = xs.chunks_exact_mut(4);
-        for group in &mut groups {
+        // Four columns at a time side by side in the lanes of `f64x4`, the
+        // same bits as one by one; the last one to three columns ride along
+        // in the last group's pass (alone, one column is a chain of dependent
+        // operations that costs nearly what a group of four does: measured at
+        // 10,000 vertices, 4 columns 0.15 ms, 4 then 1 apart 0.27, 5 in one
+        // pass 0.19).
+        let count = xs.len();
+        if count < 4 {
+            return self.solve_each(xs);
+        }
+        let last = 4 * (count / 4 - 1);
+        let (groups, tail) = xs.split_at_mut(last);
+        for group in groups.chunks_exact_mut(4) {
             if let [a, b, c, d] = group {
-                self.solve_four([a, b, c, d]);
+                self.solve_four([a, b, c, d], &mut []);
             }
         }
-        self.solve_each(groups.into_remainder());
+        if let [a, b, c, d, rest @ ..] = tail {
+            self.solve_four([a, b, c, d], rest);
+        }
     }
 
     /// [`ChainFactor::solve_many`] of four columns in the lanes of `f64x4`,
-    /// each lane the operations of [`ChainFactor::solve_each`] in its order.
-    fn solve_four(&self, mut xs: [&mut &mut [f64]; 4]) {
+    /// each lane the operations of [`ChainFactor::solve_each`] in its order,
+    /// and of the columns `rest` as that does them, in the same pass.
+    fn solve_four(&self, xs: [&mut &mut [f64]; 4], rest: &mut [&mut [f64]]) {
         use wide::f64x4;
         let n = self.pinv.len();
-        let gather = |xs: &[&mut &mut [f64]; 4], i: usize| f64x4::from([xs[0][i], xs[1][i], xs[2][i], xs[3][i]]);
-        let scatter = |xs: &mut [&mut &mut [f64]; 4], i: usize, v: f64x4| {
+        // (the slices themselves in locals, their lengths checked once: the
+        // loops then neither reload them nor check bounds entry by entry)
+        let [a, b, c, d] = xs;
+        let mut xs: [&mut [f64]; 4] = [&mut a[..3 * n], &mut b[..3 * n], &mut c[..3 * n], &mut d[..3 * n]];
+        let gather = |xs: &[&mut [f64]; 4], i: usize| f64x4::from([xs[0][i], xs[1][i], xs[2][i], xs[3][i]]);
+        let scatter = |xs: &mut [&mut [f64]; 4], i: usize, v: f64x4| {
             for (x, v) in xs.iter_mut().zip(v.to_array()) {
                 x[i] = v;
             }
         };
         let mut prev = f64x4::ZERO;
+        let mut prev_rest = vec![0.0; rest.len()];
         for v in 0..n {
-            let pinv = &self.pinv[v];
+            let (pinv, l) = (&self.pinv[v], self.l.get(v));
             let i = 3 * v;
             let zx = gather(&xs, i) - prev;
             let zy = gather(&xs, i + 1);
             let zz = gather(&xs, i + 2);
-            if let Some(l) = self.l.get(v) {
+            if let Some(l) = l {
                 prev = f64x4::splat(l.x) * zx + f64x4::splat(l.y) * zy + f64x4::splat(l.z) * zz;
             }
             let m = |r: usize, c: usize| f64x4::splat(pinv[(r, c)]);
             for r in 0..3 {
                 scatter(&mut xs, i + r, m(r, 0) * zx + m(r, 1) * zy + m(r, 2) * zz);
+            }
+            for (x, p) in rest.iter_mut().zip(prev_rest.iter_mut()) {
+                forward_one(x, v, pinv, l, p);
             }
         }
         for v in (0..n.saturating_sub(1)).rev() {
@@ -491,6 +512,9 @@ impl ChainFactor {
             for k in 0..3 {
                 let x = gather(&xs, i + k) - f64x4::splat(l[k]) * next;
                 scatter(&mut xs, i + k, x);
+            }
+            for x in rest.iter_mut() {
+                back_one(x, v, &l);
             }
         }
     }
@@ -506,24 +530,39 @@ impl ChainFactor {
         for v in 0..n {
             let (pinv, l) = (&self.pinv[v], self.l.get(v));
             for (x, p) in xs.iter_mut().zip(prev.iter_mut()) {
-                let mut z = v3(x, v);
-                z.x -= *p;
-                if let Some(l) = l {
-                    *p = l.dot(&z);
-                }
-                put3(x, v, pinv * z);
+                forward_one(x, v, pinv, l, p);
             }
         }
         // back, x = L^-T y
         for v in (0..n.saturating_sub(1)).rev() {
             let l = self.l[v];
             for x in xs.iter_mut() {
-                let next = x[3 * (v + 1)];
-                let xi = v3(x, v) - l * next;
-                put3(x, v, xi);
+                back_one(x, v, &l);
             }
         }
     }
+}
+
+/// One vertex of a column's forward pass: `z = b_v - prev`, where `prev`
+/// carries the previous vertex's `l . z`, then `y_v = D_v^-1 z` (`prev`
+/// updated for the next vertex unless `v` is the last).
+#[inline(always)]
+fn forward_one(x: &mut [f64], v: usize, pinv: &Matrix3<f64>, l: Option<&Vector3<f64>>, prev: &mut f64) {
+    let mut z = v3(x, v);
+    z.x -= *prev;
+    if let Some(l) = l {
+        *prev = l.dot(&z);
+    }
+    put3(x, v, pinv * z);
+}
+
+/// One vertex of a column's back substitution: `x_v -= l_v x_{v+1}` (the
+/// next vertex's first entry).
+#[inline(always)]
+fn back_one(x: &mut [f64], v: usize, l: &Vector3<f64>) {
+    let next = x[3 * (v + 1)];
+    let xi = v3(x, v) - l * next;
+    put3(x, v, xi);
 }
 
 /// A prescribed position (or a closure condition) as a constraint row.
