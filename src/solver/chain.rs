@@ -969,7 +969,7 @@ impl ChainSolve {
                 }
             }
         }
-        let knz: Vec<usize> = (0..n3).filter(|&i| released.is_some() && kcol[i] != 0.0).collect();
+        let knz: Vec<usize> = (0..kcol.len()).filter(|&i| kcol[i] != 0.0).collect();
 
         // Factor K_NN.
         let scale = krel.max_diag().max(f64::MIN_POSITIVE);
@@ -990,7 +990,12 @@ impl ChainSolve {
             let (comp, upto) = (rows[c].comp, rows[c].upto.min(n));
             let mut col = self.pool.pop().unwrap_or_default();
             col.clear();
-            col.extend((0..n3).map(|i| if i < 3 * upto && i % 3 == 1 + comp && !zfixed[i] { 1.0 } else { 0.0 }));
+            col.resize(n3, 0.0);
+            for i in (1 + comp..3 * upto).step_by(3) {
+                if !zfixed[i] {
+                    col[i] = 1.0;
+                }
+            }
             cols.push(col);
         }
         {
