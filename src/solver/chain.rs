@@ -1200,7 +1200,17 @@ impl ChainSolve {
                 let end = (start + 512).min(dz.len());
                 let block = &mut dz[start..end];
                 y0_max = block.iter().fold(y0_max, bigger);
-                for &(col, coef) in &terms {
+                // (four columns in one pass where there are: one load and
+                // store of dz for four terms, each added in its order)
+                let mut groups = terms.chunks_exact(4);
+                for group in &mut groups {
+                    let [(c0, k0), (c1, k1), (c2, k2), (c3, k3)] = [group[0], group[1], group[2], group[3]];
+                    let (c0, c1, c2, c3) = (&c0[start..end], &c1[start..end], &c2[start..end], &c3[start..end]);
+                    for ((((x, a), b), c), d) in block.iter_mut().zip(c0).zip(c1).zip(c2).zip(c3) {
+                        *x = (((*x + a * k0) + b * k1) + c * k2) + d * k3;
+                    }
+                }
+                for &(col, coef) in groups.remainder() {
                     for (x, c) in block.iter_mut().zip(&col[start..end]) {
                         *x += c * coef;
                     }
