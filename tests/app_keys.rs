@@ -165,6 +165,26 @@ fn undo_and_redo_restore_exactly() {
     assert_eq!(a.problem().curve, default_app().problem().curve);
 }
 
+/// After an undo the status line shows the solve that reached the restored
+/// state, with its time, as it did then (it showed that state's iterations
+/// and residual without a time, as if just solved); a redo likewise.
+#[test]
+fn undo_and_redo_restore_the_solve_the_status_line_showed() {
+    let mut a = default_app();
+    a.set_show_timing(true);
+    drive(&mut a, keys("kkk"));
+    let (first, status) = (a.last_solve().cloned().unwrap(), a.solve_status());
+    assert!(status.contains(" ms"), "{status}");
+    drive(&mut a, keys("10l"));
+    assert_ne!(a.last_solve().unwrap().report, first.report);
+    let later = a.solve_status();
+    drive(&mut a, keys("u"));
+    assert_eq!(a.last_solve(), Some(&first));
+    assert_eq!(a.solve_status(), status);
+    drive(&mut a, vec![code(KeyCode::Char('r'), KeyModifiers::CONTROL)]);
+    assert_eq!(a.solve_status(), later);
+}
+
 #[test]
 fn rotation_moment_model_and_theory() {
     let mut a = default_app();

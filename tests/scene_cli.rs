@@ -133,7 +133,12 @@ fn a_good_scene_solves_deterministically_and_its_result_reads_back() {
     assert_eq!(first, second, "byte-identical output");
     let (scene, loaded) = Scene::read(&first).unwrap();
     assert_eq!(scene.extra["title"], "kept");
-    assert!(scene.report.as_ref().unwrap().converged);
+    let report = scene.report.as_ref().unwrap();
+    assert!(report.converged);
+    // standard error says what the report says (the result is on standard output)
+    let said = format!("good.json: converged, {} Newton iterations", report.iterations);
+    assert!(stderr.contains(&said) && stderr.contains("residual "), "{stderr}");
+    assert!(!stderr.contains("wrote"), "{stderr}");
     assert_eq!(
         loaded.state.point(10),
         flexcurve::model::Point::new(8.0, 4.0)
@@ -162,10 +167,12 @@ fn a_good_scene_solves_deterministically_and_its_result_reads_back() {
             "--out",
             out.to_str().unwrap(),
         ])
-        .status()
+        .output()
         .unwrap();
-    assert!(status.success());
+    assert!(status.status.success());
     assert_eq!(std::fs::read_to_string(&out).unwrap(), first);
+    let stderr = String::from_utf8_lossy(&status.stderr);
+    assert!(stderr.contains(&format!("; wrote {}", out.display())), "{stderr}");
 }
 
 /// A command whose standard output is closed early (`flexcurve bench |

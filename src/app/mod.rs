@@ -77,6 +77,9 @@ pub(crate) struct Snapshot {
     pub material: Material,
     pub state: State,
     pub report: Option<Report>,
+    /// The solve that reached `state` and its time, as the status line showed
+    /// them (none where the state was not solved here: opened, say).
+    pub solve: Option<SolveInfo>,
     pub selected: usize,
     /// What the edit after this snapshot was (for "undone: ...").
     pub label: String,
@@ -532,6 +535,7 @@ impl App {
             material: self.problem.material,
             state: self.state.clone(),
             report: self.report.clone(),
+            solve: self.last_solve.clone(),
             selected: self.selected,
             label: label.to_string(),
             revision: self.revision.current,

@@ -436,8 +436,10 @@ impl App {
         self.measure_rod();
         self.report = snap.report;
         self.selected = snap.selected.min(self.problem.curve.vertex_count() - 1);
-        // The time shown was the last solve's, not this state's.
-        self.last_solve = None;
+        // The status line shows the solve that reached this state, its time
+        // included, as it did before (not the undone solve's time beside
+        // this state's iterations).
+        self.last_solve = snap.solve;
         self.revision.current = snap.revision;
     }
 
