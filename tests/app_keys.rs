@@ -185,6 +185,25 @@ fn undo_and_redo_restore_the_solve_the_status_line_showed() {
     assert_eq!(a.solve_status(), later);
 }
 
+/// An undo brings the view back to the restored selection as the edit took
+/// it away (the view followed `300l` and stayed there after `u`, the curve
+/// off the canvas); a redo likewise.
+#[test]
+fn undo_and_redo_bring_the_view_back_to_the_selection() {
+    let mut a = default_app();
+    drive(&mut a, keys("300l"));
+    let seen = |a: &App| a.viewport().unwrap().world_to_cell(a.state().point(39)).is_some();
+    assert!(seen(&a), "the view follows the tip");
+    let far = a.viewport().unwrap().x_bounds();
+    drive(&mut a, keys("u"));
+    // (the frame drawn after the undo is the one that shows where it went)
+    drive(&mut a, vec![]);
+    assert!(seen(&a), "after the undo: {:?} against {far:?}", a.viewport().unwrap().x_bounds());
+    drive(&mut a, vec![code(KeyCode::Char('r'), KeyModifiers::CONTROL)]);
+    drive(&mut a, vec![]);
+    assert!(seen(&a), "after the redo");
+}
+
 #[test]
 fn rotation_moment_model_and_theory() {
     let mut a = default_app();

@@ -66,12 +66,15 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
             Some(v) => app.goto_vertex(v),
         },
         Action::GotoVertex(v) => app.goto_vertex(v),
+        // (the view follows the restored selection back, as it followed
+        // the edit: else `300l u` left the curve off the canvas)
         Action::Undo => {
             for _ in 0..count.unwrap_or(1) {
                 if !app.undo_once() {
                     break;
                 }
             }
+            app.keep_in_view();
         }
         Action::Redo => {
             for _ in 0..count.unwrap_or(1) {
@@ -79,6 +82,7 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
                     break;
                 }
             }
+            app.keep_in_view();
         }
         Action::PinPosition => app.toggle_pins(&[Dof::X, Dof::Y], "pin position"),
         Action::PinRotation => app.toggle_pins(&[Dof::Theta], "pin rotation"),
