@@ -269,6 +269,19 @@ fn saving_follows_links_keeps_permissions_and_replaces_no_device() {
     assert_eq!(std::fs::metadata(&private).unwrap().permissions().mode() & 0o777, 0o600);
     assert_eq!(std::fs::read_to_string(&private).unwrap(), "new");
 
+    // A read-only file is refused, by name, and kept as it was (the rename
+    // replaced it); its link too.
+    let frozen = dir.join("frozen.json");
+    std::fs::write(&frozen, "kept").unwrap();
+    std::fs::set_permissions(&frozen, std::fs::Permissions::from_mode(0o444)).unwrap();
+    std::os::unix::fs::symlink("frozen.json", dir.join("to-frozen.json")).unwrap();
+    for p in [dir.join("frozen.json"), dir.join("to-frozen.json")] {
+        let e = write(&p, "lost").unwrap_err().to_string();
+        assert!(e.contains("frozen.json") && e.contains("read-only"), "{e}");
+    }
+    assert_eq!(std::fs::read_to_string(&frozen).unwrap(), "kept");
+    assert_eq!(std::fs::metadata(&frozen).unwrap().permissions().mode() & 0o777, 0o444);
+
     // A named pipe is written into (its reader gets the text), and stays
     // one. (The reader holds it open for reading and writing, which never
     // waits, so it is there before the write.)

@@ -982,6 +982,17 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
             // (a device or a pipe: what is written goes to it)
             return write_into(&target, bytes).map_err(io);
         }
+        // A file its owner made read-only, or one this process may not write,
+        // is refused: the rename would replace it all the same (a newcomer's
+        // `chmod 444` scene was saved over), where `cp` or a shell's `>`
+        // would fail. (Tried by opening it to write, which changes nothing.)
+        let writable = !m.permissions().readonly() && std::fs::OpenOptions::new().write(true).open(&target).is_ok();
+        if !writable {
+            return Err(io(std::io::Error::new(
+                std::io::ErrorKind::PermissionDenied,
+                "is read-only (make it writable, or write to another file)",
+            )));
+        }
     }
     let dir = target
         .parent()
