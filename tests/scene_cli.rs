@@ -94,6 +94,12 @@ fn bad_files_exit_non_zero_and_say_why() {
             ),
             vec!["unknown field `positon`"],
         ),
+        // (the solver's refusals are named by the scene too)
+        (
+            "unbalanced.json",
+            format!("{{ \"version\": 1, {curve}, \"loads\": [{{ \"vertex\": 2, \"moment\": 0.5 }}] }}"),
+            vec!["unbalanced.json: the loads push the curve along a free rigid rotation"],
+        ),
     ];
     for (name, text, says) in cases {
         let (ok, stdout, stderr) = solve(name, text.as_bytes());

@@ -24,6 +24,23 @@ fn the_contract_example_builds() {
     assert_eq!(back, scene);
 }
 
+/// A file that starts with a UTF-8 byte-order mark (as some Windows editors
+/// write) reads as without it: it was "line 1, column 1: expected value";
+/// an error after it is located as in the text without it.
+#[test]
+fn a_byte_order_mark_is_passed_over() {
+    let marked = format!("\u{feff}{CONTRACT}");
+    let (scene, _) = Scene::read(&marked).unwrap();
+    assert_eq!(scene, Scene::parse(CONTRACT).unwrap());
+    let mut bytes = vec![0xef, 0xbb, 0xbf];
+    bytes.extend_from_slice(CONTRACT.as_bytes());
+    assert_eq!(Scene::parse_bytes(&bytes).unwrap(), scene);
+    let bad = "{ \"version\": 1, \"curve\": { \"points\": [[0, 0], [1, 0]] }, \"loads\": [{ \"vertex\": 5 }] }";
+    let (plain, marked) = (Scene::read(bad).unwrap_err().to_string(), Scene::read(&format!("\u{feff}{bad}")).unwrap_err().to_string());
+    assert!(plain.contains("line 1, column"), "{plain}");
+    assert_eq!(marked, plain);
+}
+
 fn shape_scene(json_curve: &str) -> String {
     format!("{{ \"version\": 1, \"curve\": {json_curve} }}")
 }

@@ -20,7 +20,9 @@ pub struct Args {
 pub fn run(args: &Args) -> CliResult {
     let (scene, loaded) = super::open_scene(&args.scene)?;
     let problem = &loaded.problem;
-    let mut solver = Solver::for_problem(problem)?;
+    // (the solver's errors named by the scene, as the scene's own are)
+    let named = |e: &dyn std::fmt::Display| super::fail(format!("{}: {e}", args.scene.display()));
+    let mut solver = Solver::for_problem(problem).map_err(|e| named(&e))?;
     let start_loads = if scene.state.is_some() {
         problem.loads.as_slice()
     } else {
@@ -31,7 +33,8 @@ pub fn run(args: &Args) -> CliResult {
         from_loads: start_loads,
         constraints: &problem.constraints,
         loads: &problem.loads,
-    })?;
+    })
+    .map_err(|e| named(&e))?;
     let out = scene.with_result(&eq.state, Some(&eq.report)).to_json();
     super::output(args.out.as_deref(), &out)?;
     // What the result's report says, on standard error (the result itself

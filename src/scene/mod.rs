@@ -580,6 +580,7 @@ impl Scene {
     /// The scene remembers its text, so that errors of a later
     /// [`Scene::build`] carry their line and column too.
     pub fn parse(text: &str) -> Result<Scene, SceneError> {
+        let text = without_bom(text);
         let mut scene: Scene = serde_json::from_str(text).map_err(|e| syntax_error(e, text))?;
         if scene.version != VERSION {
             return Err(SceneError::at(
@@ -603,6 +604,7 @@ impl Scene {
 
     /// Parses and builds, every error located in the text.
     pub fn read(text: &str) -> Result<(Scene, Loaded), SceneError> {
+        let text = without_bom(text);
         let scene = Scene::parse(text)?;
         let loaded = scene.build().map_err(|e| e.locate_in(text))?;
         Ok((scene, loaded))
@@ -938,6 +940,13 @@ pub fn constraint_specs(constraints: &Constraints) -> Vec<ConstraintSpec> {
         }
     }
     out
+}
+
+/// `text` without the byte-order mark some editors (on Windows) put first:
+/// JSON has none, and serde_json took it for a stray value ("line 1, column
+/// 1: expected value").
+fn without_bom(text: &str) -> &str {
+    text.strip_prefix('\u{feff}').unwrap_or(text)
 }
 
 fn utf8(bytes: &[u8]) -> Result<&str, SceneError> {
