@@ -318,6 +318,9 @@ fn strict_play_fails_on_the_errors_the_editor_showed() {
         c.output().unwrap()
     };
     let lenient = ok(run(false));
+    // (without --strict a warning names the first and counts the rest)
+    let warned = String::from_utf8_lossy(&lenient.stderr);
+    assert!(warned.starts_with("warning: the editor showed an error: ") && warned.contains("unknown command") && warned.contains("and 1 more: --strict lists them"), "{warned}");
     let strict = run(true);
     assert!(!strict.status.success(), "--strict exited 0");
     assert_eq!(strict.stdout, lenient.stdout, "the outputs are written either way");

@@ -10,7 +10,7 @@
 //! most one output goes to standard output. The same inputs give
 //! byte-identical outputs.
 
-use std::io::Read;
+use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 use super::{CliResult, fail, stdout};
@@ -277,11 +277,18 @@ pub fn run(args: &Args) -> CliResult {
     if args.screen {
         stdout(&out.final_screen)?;
     }
-    if args.strict && (!out.errors.is_empty() || out.opening_error.is_some()) {
+    if !out.errors.is_empty() || out.opening_error.is_some() {
         let keys = args.keys.display();
         let opening = out.opening_error.iter().map(|text| format!("{}: as the editor opened it: {text}", args.scene.display()));
         let list: Vec<String> = opening.chain(out.errors.iter().map(|(at, text)| format!("{keys}: {at}: {text}"))).collect();
-        return Err(fail(format!("--strict: the editor showed {} error(s):\n{}", list.len(), list.join("\n"))));
+        if args.strict {
+            return Err(fail(format!("--strict: the editor showed {} error(s):\n{}", list.len(), list.join("\n"))));
+        }
+        // Without --strict the replay succeeds, but not without a word (keys
+        // dropped on a too-small --size, a mistyped command, went unsaid).
+        let (n, first) = (list.len(), &list[0]);
+        let more = if n > 1 { format!(" (and {} more: --strict lists them and exits non-zero)", n - 1) } else { " (--strict exits non-zero on it)".into() };
+        let _ = writeln!(std::io::stderr(), "warning: the editor showed an error: {first}{more}");
     }
     Ok(())
 }
