@@ -152,6 +152,9 @@ fn undo_and_redo_restore_exactly() {
     assert!(a.problem().constraints.get(39, Dof::X).is_some(), "undo brings the pin back");
     drive(&mut a, keys("3u"));
     assert_eq!(a.state(), &s0);
+    // (the message names every edit undone, not the last only)
+    let said = &a.message().unwrap().text;
+    assert!(said.starts_with("undone 3 edits: ") && said.matches("move vertex 39").count() == 3, "{said}");
     assert!(a.problem().constraints.get(39, Dof::X).is_none());
     drive(&mut a, keys("u"));
     assert_eq!(a.message().unwrap().text, "nothing to undo");

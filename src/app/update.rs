@@ -69,19 +69,11 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
         // (the view follows the restored selection back, as it followed
         // the edit: else `300l u` left the curve off the canvas)
         Action::Undo => {
-            for _ in 0..count.unwrap_or(1) {
-                if !app.undo_once() {
-                    break;
-                }
-            }
+            app.step_history(count.unwrap_or(1), App::undo_once, "undone");
             app.keep_in_view();
         }
         Action::Redo => {
-            for _ in 0..count.unwrap_or(1) {
-                if !app.redo_once() {
-                    break;
-                }
-            }
+            app.step_history(count.unwrap_or(1), App::redo_once, "redone");
             app.keep_in_view();
         }
         Action::PinPosition => app.toggle_pins(&[Dof::X, Dof::Y], "pin position"),
@@ -447,10 +439,24 @@ impl App {
         self.revision.current = snap.revision;
     }
 
-    fn undo_once(&mut self) -> bool {
+    /// Undoes or redoes (`once`) up to `count` edits; where more than one
+    /// was, the message names them all, in the order taken (`2u` named the
+    /// last only).
+    fn step_history(&mut self, count: usize, once: fn(&mut App) -> Option<String>, done: &str) {
+        let mut labels = Vec::new();
+        for _ in 0..count {
+            let Some(label) = once(self) else { break };
+            labels.push(label);
+        }
+        if labels.len() > 1 {
+            self.info(format!("{done} {} edits: {}", labels.len(), labels.join(", ")));
+        }
+    }
+
+    fn undo_once(&mut self) -> Option<String> {
         let Some(snap) = self.undo.pop() else {
             self.info("nothing to undo");
-            return false;
+            return None;
         };
         let label = snap.label.clone();
         // (redone, it selects the vertex it acted on, as undoing it does)
@@ -459,13 +465,13 @@ impl App {
         self.restore(snap);
         self.redo.push(current);
         self.info(format!("undone: {label}"));
-        true
+        Some(label)
     }
 
-    fn redo_once(&mut self) -> bool {
+    fn redo_once(&mut self) -> Option<String> {
         let Some(snap) = self.redo.pop() else {
             self.info("nothing to redo");
-            return false;
+            return None;
         };
         let label = snap.label.clone();
         let mut current = self.snapshot(&label);
@@ -473,7 +479,7 @@ impl App {
         self.restore(snap);
         self.undo.push(current);
         self.info(format!("redone: {label}"));
-        true
+        Some(label)
     }
 
     pub(crate) fn fail(&mut self, text: String) {
