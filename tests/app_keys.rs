@@ -207,6 +207,24 @@ fn undo_and_redo_bring_the_view_back_to_the_selection() {
     assert!(seen(&a), "after the redo");
 }
 
+/// A count of 0 is read as 1 by every key but `G` (whose count is a
+/// vertex): `0k` moved one step and `0r` turned one, but `0u` undid nothing.
+#[test]
+fn a_count_of_zero_is_one_but_on_g() {
+    let mut a = default_app();
+    drive(&mut a, keys("k"));
+    let one = a.state().clone();
+    drive(&mut a, keys("k0u"));
+    assert_eq!(a.state(), &one, "0u undoes one edit");
+    drive(&mut a, vec![code(KeyCode::Tab, KeyModifiers::NONE)]);
+    let after_tab = a.selected();
+    drive(&mut a, keys("0"));
+    drive(&mut a, vec![code(KeyCode::Tab, KeyModifiers::NONE)]);
+    assert_ne!(a.selected(), after_tab, "0 Tab moves the selection as Tab does");
+    drive(&mut a, keys("0G"));
+    assert_eq!(a.selected(), 0, "0G selects vertex 0");
+}
+
 #[test]
 fn rotation_moment_model_and_theory() {
     let mut a = default_app();

@@ -257,3 +257,13 @@ fn a_small_move_writes_a_few_hundred_bytes_in_one_write() {
     assert_eq!(writes, 1, "the frame reaches the terminal in one write");
     assert!(flushes >= 1, "and is flushed");
 }
+
+/// A count typed past the cap says so where it shows (`99999` showed
+/// `count 9999` without a word); one below it shows as typed.
+#[test]
+fn a_capped_count_says_it_is_the_most() {
+    let capped = screen(&mut default_app(), 80, 24, keys("99999"));
+    assert!(capped.contains("count 9999 (the most)"), "{capped}");
+    let typed = screen(&mut default_app(), 80, 24, keys("123"));
+    assert!(typed.contains("count 123 ") && !typed.contains("(the most)"), "{typed}");
+}

@@ -34,6 +34,9 @@ pub(crate) struct Edit {
 
 /// Applies one action; `count` is the vim count typed before it, if any.
 pub fn update(app: &mut App, action: Action, count: Option<usize>) {
+    // A count of 0 is read as 1 (moves did one step and undo none), but by
+    // `G`, whose count is a vertex: `0G` selects vertex 0.
+    let count = if matches!(action, Action::LastVertex) { count } else { count.map(|c| c.max(1)) };
     app.busy = false;
     let n = count.unwrap_or(1).max(1) as f64;
     let vcount = app.problem.curve.vertex_count();

@@ -199,6 +199,12 @@ fn clip(a: (f64, f64), b: (f64, f64), xr: (f64, f64), yr: (f64, f64)) -> Option<
 }
 
 /// The glyph of a vertex's pins (see the legend), `None` when unpinned.
+/// The count being typed, as the status line shows it: said where it
+/// reached the cap (`99999` showed `count 9999` without a word).
+fn count_text(c: usize) -> String {
+    if c >= super::keymap::MAX_COUNT { format!("count {c} (the most)  ") } else { format!("count {c}  ") }
+}
+
 pub fn pin_glyph(x: bool, y: bool, theta: bool) -> Option<&'static str> {
     match (x, y, theta) {
         (true, true, true) => Some("#"),
@@ -340,12 +346,12 @@ impl App {
         if let Some(m) = &self.message {
             // (a count being typed shows before the message it would hide)
             if let Some(c) = self.keys.count {
-                spans.push(Span::raw(format!("count {c}  ")));
+                spans.push(Span::raw(count_text(c)));
             }
             let (prefix, color) = if m.error { ("error: ", Color::Red) } else { ("", Color::Green) };
             spans.push(Span::styled(format!("{prefix}{}", m.text), self.style(color)));
         } else {
-            let count = self.keys.count.map(|c| format!("count {c}  ")).unwrap_or_default();
+            let count = self.keys.count.map(count_text).unwrap_or_default();
             // (the hints shorten to fit one row rather than wrap onto the canvas)
             let room = width.saturating_sub(count.chars().count());
             let hints = fit(
