@@ -198,10 +198,16 @@ fn undo_and_redo_bring_the_view_back_to_the_selection() {
     let seen = |a: &App| a.viewport().unwrap().world_to_cell(a.state().point(39)).is_some();
     assert!(seen(&a), "the view follows the tip");
     let far = a.viewport().unwrap().x_bounds();
+    let before = default_app();
     drive(&mut a, keys("u"));
     // (the frame drawn after the undo is the one that shows where it went)
     drive(&mut a, vec![]);
     assert!(seen(&a), "after the undo: {:?} against {far:?}", a.viewport().unwrap().x_bounds());
+    // the view the edit started from, the whole rod in it, not one scrolled
+    // just enough to show the tip
+    let mut b = before;
+    drive(&mut b, vec![]);
+    assert_eq!(a.viewport().unwrap().x_bounds(), b.viewport().unwrap().x_bounds());
     drive(&mut a, vec![code(KeyCode::Char('r'), KeyModifiers::CONTROL)]);
     drive(&mut a, vec![]);
     assert!(seen(&a), "after the redo");

@@ -80,6 +80,8 @@ pub(crate) struct Snapshot {
     /// The solve that reached `state` and its time, as the status line showed
     /// them (none where the state was not solved here: opened, say).
     pub solve: Option<SolveInfo>,
+    /// The view the state was shown in.
+    pub view: View,
     pub selected: usize,
     /// What the edit after this snapshot was (for "undone: ...").
     pub label: String,
@@ -536,6 +538,7 @@ impl App {
             state: self.state.clone(),
             report: self.report.clone(),
             solve: self.last_solve.clone(),
+            view: self.view,
             selected: self.selected,
             label: label.to_string(),
             revision: self.revision.current,

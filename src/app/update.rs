@@ -440,6 +440,13 @@ impl App {
         // this state's iterations).
         self.last_solve = snap.solve;
         self.revision.current = snap.revision;
+        // Where the restored selection is off the canvas (the edit took the
+        // view with it), the view it was seen in comes back with it: scrolled
+        // just enough, the curve stayed off the canvas but for its tip.
+        let seen = self.viewport().is_none_or(|vp| vp.world_to_cell(self.state.point(self.selected)).is_some());
+        if !seen {
+            self.view = snap.view;
+        }
     }
 
     /// Undoes or redoes (`once`) up to `count` edits; where more than one
