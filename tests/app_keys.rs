@@ -68,6 +68,17 @@ fn selection_keys() {
     assert_eq!(a.selected(), 25, "no vertex 99: unchanged");
     assert!(a.message().unwrap().error);
     assert!(a.message().unwrap().text.contains("no vertex 99"));
+    // Home and End as g and G, F1 as ? (a newcomer's keys that did nothing)
+    drive(&mut a, vec![code(KeyCode::Home, KeyModifiers::NONE)]);
+    assert_eq!(a.selected(), 0);
+    drive(&mut a, vec![code(KeyCode::End, KeyModifiers::NONE)]);
+    assert_eq!(a.selected(), 39);
+    drive(&mut a, vec![key('7'), code(KeyCode::End, KeyModifiers::NONE)]);
+    assert_eq!(a.selected(), 7, "a count on End as on G");
+    drive(&mut a, vec![code(KeyCode::F(1), KeyModifiers::NONE)]);
+    assert!(matches!(a.mode(), Mode::Help { .. }), "{:?}", a.mode());
+    drive(&mut a, vec![code(KeyCode::F(1), KeyModifiers::NONE)]);
+    assert_eq!(a.mode(), &Mode::Normal, "F1 closes the help too");
 }
 
 #[test]

@@ -35,8 +35,8 @@ pub const COMMANDS: &[Command] = &[
     cmd("move-right-large", Action::MoveRightLarge, &["L", "<S-Right>"], "move right, large step"),
     cmd("next-vertex", Action::NextVertex, &["<Tab>", "]"], "select the next vertex"),
     cmd("prev-vertex", Action::PrevVertex, &["<S-Tab>", "["], "select the previous vertex"),
-    cmd("first-vertex", Action::FirstVertex, &["g"], "select the first vertex (vertex 0)"),
-    cmd("last-vertex", Action::LastVertex, &["G"], "select the last vertex; with a count, vertex N (5G)"),
+    cmd("first-vertex", Action::FirstVertex, &["g", "<Home>"], "select the first vertex (vertex 0)"),
+    cmd("last-vertex", Action::LastVertex, &["G", "<End>"], "select the last vertex; with a count, vertex N (5G)"),
     cmd("undo", Action::Undo, &["u"], "undo the last edit"),
     cmd("redo", Action::Redo, &["<C-r>"], "redo"),
     cmd("pin-position", Action::PinPosition, &["p"], "pin / unpin the position (x and y) here"),
@@ -62,7 +62,7 @@ pub const COMMANDS: &[Command] = &[
     cmd("pan-right", Action::PanRight, &["<C-Right>"], "pan the view right"),
     cmd("fit", Action::Fit, &["f"], "fit the curve to the view"),
     cmd("redraw", Action::Redraw, &["<C-l>"], "paint the whole screen again (after stray output)"),
-    cmd("help", Action::Help, &["?"], "show / hide this help"),
+    cmd("help", Action::Help, &["?", "<F1>"], "show / hide this help"),
     cmd("command-line", Action::CommandLine, &[":"], "type a command (see below)"),
     cmd("save", Action::Save, &["<C-s>"], "save the scene (atomically)"),
     cmd("quit", Action::Quit, &["q"], "quit (asks first when there are unsaved changes)"),
@@ -173,6 +173,9 @@ pub fn parse_key(text: &str) -> Result<Key, KeyError> {
         "end" => KeyCode::End,
         "pageup" => KeyCode::PageUp,
         "pagedown" => KeyCode::PageDown,
+        f if f.len() > 1 && f.starts_with('f') && f[1..].parse::<u8>().is_ok_and(|n| (1..=12).contains(&n)) => {
+            KeyCode::F(f[1..].parse().expect("checked"))
+        }
         _ => {
             let mut cs = rest.chars();
             match (cs.next(), cs.next()) {

@@ -115,7 +115,7 @@ impl Keymap {
                     KeyCode::PageUp => Some((Action::HelpScrollUp, Some(HELP_PAGE))),
                     KeyCode::End | KeyCode::Char('G') => Some((Action::HelpScrollDown, Some(MAX_COUNT))),
                     KeyCode::Home | KeyCode::Char('g') => Some((Action::HelpScrollUp, Some(MAX_COUNT))),
-                    KeyCode::Char('?') | KeyCode::Char('q') | KeyCode::Esc | KeyCode::Enter => {
+                    KeyCode::Char('?') | KeyCode::Char('q') | KeyCode::Esc | KeyCode::Enter | KeyCode::F(1) => {
                         Some((Action::Help, None))
                     }
                     _ => None,
