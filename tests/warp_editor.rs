@@ -35,11 +35,13 @@ fn i_shows_and_hides_the_attached_image() {
     // The S-shaped ribbon (64 units wide along 256) covers a good part of
     // the 80 x 21 canvas.
     assert!(shown.len() > 150, "only {} cells show the image", shown.len());
+    assert_eq!(a.message().map(|m| m.text.as_str()), Some("image shown under the curve (i hides it)"));
     // Moving the free end redraws the image on the new equilibrium.
     let moved = half_blocks(&mut a, vec![key('J'), key('J'), key('J')]);
     assert!(moved.len() > 150, "only {} cells after a move", moved.len());
     assert_ne!(shown, moved, "the image follows the curve");
     assert!(half_blocks(&mut a, vec![key('i')]).is_empty(), "hidden again");
+    assert_eq!(a.message().map(|m| m.text.as_str()), Some("image hidden (i shows it)"));
 }
 
 #[test]

@@ -130,7 +130,11 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
             app.info(if app.ghost { format!("rest shape shown, {how} (v hides it)") } else { "rest shape hidden".into() });
         }
         Action::ToggleImage => match &mut app.image {
-            Some(layer) => layer.visible = !layer.visible,
+            Some(layer) => {
+                layer.visible = !layer.visible;
+                let said = if layer.visible { "image shown under the curve (i hides it)" } else { "image hidden (i shows it)" };
+                app.info(said);
+            }
             None => match &app.image_error {
                 Some(why) => app.fail(format!("the scene's image is not shown: {why}")),
                 None => app.fail("no image attached: add \"image\": {\"path\": \"strip.png\", \"width\": 20} to the scene".into()),
