@@ -166,6 +166,13 @@ fn undo_and_redo_restore_exactly() {
     // (the message names every edit undone, not the last only)
     let said = &a.message().unwrap().text;
     assert!(said.starts_with("undone 3 edits: ") && said.matches("move vertex 39").count() == 3, "{said}");
+    // fewer edits than the count asked for: those taken back, and that
+    // there was no more (it said "nothing to undo" only)
+    let mut b = default_app();
+    drive(&mut b, keys("k2u"));
+    assert_eq!(b.message().unwrap().text, "undone: move vertex 39 (nothing more to undo)");
+    drive(&mut b, vec![key('3'), code(KeyCode::Char('r'), KeyModifiers::CONTROL)]);
+    assert_eq!(b.message().unwrap().text, "redone: move vertex 39 (nothing more to redo)");
     assert!(a.problem().constraints.get(39, Dof::X).is_none());
     drive(&mut a, keys("u"));
     assert_eq!(a.message().unwrap().text, "nothing to undo");

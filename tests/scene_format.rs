@@ -39,6 +39,10 @@ fn a_byte_order_mark_is_passed_over() {
     let (plain, marked) = (Scene::read(bad).unwrap_err().to_string(), Scene::read(&format!("\u{feff}{bad}")).unwrap_err().to_string());
     assert!(plain.contains("line 1, column"), "{plain}");
     assert_eq!(marked, plain);
+    // (a byte that is not UTF-8 too)
+    let broken = |mark: &[u8]| Scene::parse_bytes(&[mark, b"{\"version\":1,\xff}".as_slice()].concat()).unwrap_err().to_string();
+    assert_eq!(broken(&[0xef, 0xbb, 0xbf]), broken(&[]));
+    assert!(broken(&[]).contains("column 14"), "{}", broken(&[]));
 }
 
 fn shape_scene(json_curve: &str) -> String {

@@ -72,11 +72,11 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
         // (the view follows the restored selection back, as it followed
         // the edit: else `300l u` left the curve off the canvas)
         Action::Undo => {
-            app.step_history(count.unwrap_or(1), App::undo_once, "undone");
+            app.step_history(count.unwrap_or(1), App::undo_once, ["undone", "undo"]);
             app.keep_in_view();
         }
         Action::Redo => {
-            app.step_history(count.unwrap_or(1), App::redo_once, "redone");
+            app.step_history(count.unwrap_or(1), App::redo_once, ["redone", "redo"]);
             app.keep_in_view();
         }
         Action::PinPosition => app.toggle_pins(&[Dof::X, Dof::Y], "pin position"),
@@ -453,17 +453,21 @@ impl App {
         }
     }
 
-    /// Undoes or redoes (`once`) up to `count` edits; where more than one
-    /// was, the message names them all, in the order taken (`2u` named the
-    /// last only).
-    fn step_history(&mut self, count: usize, once: fn(&mut App) -> Option<String>, done: &str) {
+    /// Takes back up to `count` edits, one at a time by `once` (undo or
+    /// redo: the label of the edit, `None` when there is none left); where
+    /// more than one was, the message names them all, in the order taken
+    /// (`2u` named the last only), and where fewer than asked, says so
+    /// (`2u` with one edit said "nothing to undo").
+    fn step_history(&mut self, count: usize, once: fn(&mut App) -> Option<String>, [done, verb]: [&str; 2]) {
         let mut labels = Vec::new();
         for _ in 0..count {
             let Some(label) = once(self) else { break };
             labels.push(label);
         }
-        if labels.len() > 1 {
-            self.info(format!("{done} {} edits: {}", labels.len(), labels.join(", ")));
+        let edits = if labels.len() > 1 { format!("{done} {} edits", labels.len()) } else { done.to_string() };
+        let short = if labels.len() < count { format!(" (nothing more to {verb})") } else { String::new() };
+        if !labels.is_empty() && (labels.len() > 1 || !short.is_empty()) {
+            self.info(format!("{edits}: {}{short}", labels.join(", ")));
         }
     }
 

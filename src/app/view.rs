@@ -198,13 +198,13 @@ fn clip(a: (f64, f64), b: (f64, f64), xr: (f64, f64), yr: (f64, f64)) -> Option<
     Some(((a.0 + t0 * dx, a.1 + t0 * dy), (a.0 + t1 * dx, a.1 + t1 * dy)))
 }
 
-/// The glyph of a vertex's pins (see the legend), `None` when unpinned.
 /// The count being typed, as the status line shows it: said where it
 /// reached the cap (`99999` showed `count 9999` without a word).
 fn count_text(c: usize) -> String {
     if c >= super::keymap::MAX_COUNT { format!("count {c} (the most)  ") } else { format!("count {c}  ") }
 }
 
+/// The glyph of a vertex's pins (see the legend), `None` when unpinned.
 pub fn pin_glyph(x: bool, y: bool, theta: bool) -> Option<&'static str> {
     match (x, y, theta) {
         (true, true, true) => Some("#"),

@@ -950,6 +950,8 @@ fn without_bom(text: &str) -> &str {
 }
 
 fn utf8(bytes: &[u8]) -> Result<&str, SceneError> {
+    // (located in the text without its byte-order mark, as every other error)
+    let bytes = bytes.strip_prefix("\u{feff}".as_bytes()).unwrap_or(bytes);
     std::str::from_utf8(bytes).map_err(|e| {
         let good = &bytes[..e.valid_up_to()];
         let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
@@ -995,13 +997,14 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), SceneError> {
         // is refused: the rename would replace it all the same (a newcomer's
         // `chmod 444` scene was saved over), where `cp` or a shell's `>`
         // would fail. (Tried by opening it to write, which changes nothing.)
-        let writable = !m.permissions().readonly() && std::fs::OpenOptions::new().write(true).open(&target).is_ok();
-        if !writable {
+        if m.permissions().readonly() {
             return Err(io(std::io::Error::new(
                 std::io::ErrorKind::PermissionDenied,
                 "is read-only (make it writable, or write to another file)",
             )));
         }
+        // (the system's own reason otherwise: another owner's file, say)
+        std::fs::OpenOptions::new().write(true).open(&target).map_err(io)?;
     }
     let dir = target
         .parent()
