@@ -249,6 +249,32 @@ fn a_count_of_zero_is_one_but_on_g() {
     assert_eq!(a.selected(), 0, "0G selects vertex 0");
 }
 
+/// `:w FILE` does not write over a file that exists and is not a scene (a
+/// mistyped name replaced it); `:w!` does; a scene is written over, so that
+/// a script's `:w out.json` runs again.
+#[test]
+fn saving_over_a_file_that_is_no_scene_asks_for_w_bang() {
+    let dir = std::env::temp_dir().join(format!("flexcurve-wbang-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let notes = dir.join("notes.json");
+    std::fs::write(&notes, "{\"precious\": true}").unwrap();
+    let mut a = default_app();
+    drive(&mut a, keys(&format!(":w {}\n", notes.display())));
+    let m = a.message().unwrap();
+    assert!(m.error && m.text.contains("exists and is not a scene") && m.text.contains(":w! "), "{m:?}");
+    assert_eq!(std::fs::read_to_string(&notes).unwrap(), "{\"precious\": true}");
+    drive(&mut a, keys(&format!(":w! {}\n", notes.display())));
+    assert!(!a.message().unwrap().error, "{:?}", a.message());
+    assert!(flexcurve::scene::Scene::load(&notes).is_ok(), "written over");
+    // a scene is written over without asking, and :w again
+    let mut b = default_app();
+    drive(&mut b, keys(&format!("k:w {}\n", notes.display())));
+    assert!(!b.message().unwrap().error, "{:?}", b.message());
+    drive(&mut b, keys("k:w\n"));
+    assert!(!b.message().unwrap().error, "{:?}", b.message());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 #[test]
 fn rotation_moment_model_and_theory() {
     let mut a = default_app();

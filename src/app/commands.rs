@@ -72,7 +72,8 @@ pub const COMMANDS: &[Command] = &[
 /// The commands typed after `:` (name, help).
 pub const LINE_COMMANDS: &[(&str, &str)] = &[
     (":w", "save to the scene's file"),
-    (":w FILE", "save to FILE (it becomes the scene's file)"),
+    (":w FILE", "save to FILE (it becomes the scene's file; not over a non-scene)"),
+    (":w! FILE", "save to FILE, over whatever it holds"),
     (":wq :x", "save and quit"),
     (":q", "quit (asks when there are unsaved changes)"),
     (":q!", "quit without saving"),

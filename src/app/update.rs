@@ -186,13 +186,13 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
         Action::Redraw => app.repaint = true,
         Action::ConfirmYes => {
             app.mode = Mode::Normal;
-            if app.save(None) {
+            if app.save(None, false) {
                 app.quit = true;
             }
         }
         Action::ConfirmNo => app.quit = true,
         Action::Save => {
-            app.save(None);
+            app.save(None, false);
         }
         Action::Quit => {
             if app.is_dirty() {
@@ -701,11 +701,11 @@ impl App {
         };
         match (cmd, arg) {
             ("", None) => {}
-            ("w", path) => {
-                self.save(path.map(file_name));
+            ("w" | "w!", path) => {
+                self.save(path.map(file_name), cmd == "w!");
             }
-            ("wq" | "x", path) => {
-                if self.save(path.map(file_name)) {
+            ("wq" | "x" | "wq!" | "x!", path) => {
+                if self.save(path.map(file_name), cmd.ends_with('!')) {
                     self.quit = true;
                 }
             }
@@ -717,21 +717,29 @@ impl App {
                 Err(_) if arg.is_none() && !cmd.is_empty() && cmd.bytes().all(|b| b.is_ascii_digit()) => {
                     self.fail(format!("no vertex {cmd}: the curve has vertices 0 to {}", self.state.vertex_count() - 1))
                 }
-                _ => self.fail(format!("unknown command \":{line}\": try :w, :w FILE, :wq, :x, :q, :q! or :N")),
+                _ => self.fail(format!("unknown command \":{line}\": try :w, :w FILE, :w! FILE, :wq, :x, :q, :q! or :N")),
             },
         }
     }
 
     /// Saves the scene with its state and report, atomically, to `to` (which
     /// becomes the scene's file) or to the scene's file. Returns whether it
-    /// saved.
-    fn save(&mut self, to: Option<PathBuf>) -> bool {
+    /// saved. Unless `force` (`:w!`), another file that exists and is not a
+    /// scene is not written over (a mistyped `:w notes.json` replaced it):
+    /// a scene is, so that a script's `:w out.json` runs again.
+    fn save(&mut self, to: Option<PathBuf>, force: bool) -> bool {
+        let own = |p: &PathBuf| self.path.as_ref().is_some_and(|q| crate::scene::same_file(p, q));
+        let elsewhere = to.as_ref().is_some_and(|p| !own(p));
         let Some(path) = to.or_else(|| self.path.clone()) else {
             self.fail("no file name: save with :w FILE".into());
             return false;
         };
         if self.recording_file.as_deref().is_some_and(|r| crate::scene::same_file(r, &path)) {
             self.fail(format!("not saved: {} is the file this session is recorded to; save with :w FILE", path.display()));
+            return false;
+        }
+        if elsewhere && !force && std::fs::metadata(&path).is_ok_and(|m| m.is_file()) && crate::scene::Scene::load(&path).is_err() {
+            self.fail(format!("not saved: {} exists and is not a scene; :w! {} writes over it", path.display(), path.display()));
             return false;
         }
         match self.result_scene().save_atomic(&path) {
