@@ -335,6 +335,10 @@ fn strict_play_fails_on_the_errors_the_editor_showed() {
     assert_eq!(lib.errors.len(), 1, "{:?}", lib.errors);
     assert!(lib.errors[0].1.contains("keys ignored while the terminal was too small"), "{:?}", lib.errors);
     assert_eq!(lib.errors[0].0.line, 3, "at the first key dropped");
+    // a press off the screen (only a script makes one) is said, not dropped
+    let lib = flexcurve::playback::run(flexcurve::app::default_scene(), "@mouse down 400 10\n@mouse up 400 10\nl\n", (80, 24)).unwrap();
+    assert_eq!(lib.errors.len(), 1, "{:?}", lib.errors);
+    assert!(lib.errors[0].1.contains("mouse event at column 400, row 10 is off the 80x24 screen"), "{:?}", lib.errors);
     let twice = "@resize 20 5\nl\n@resize 80 24\n@resize 20 5\nl\n@resize 25 5\n@mouse down 3 3\n@resize 80 24\n";
     let lib = flexcurve::playback::run(flexcurve::app::default_scene(), twice, (80, 24)).unwrap();
     assert_eq!(lib.errors.iter().map(|(at, _)| at.line).collect::<Vec<_>>(), vec![2, 5, 7], "{:?}", lib.errors);

@@ -173,6 +173,8 @@ pub struct App {
     pub(crate) interrupt: Option<Interrupt>,
     /// The canvas area of the last draw (for mouse mapping).
     pub(crate) canvas_area: Cell<Rect>,
+    /// The whole screen of the last draw (empty before the first).
+    pub(crate) screen: Cell<Rect>,
     /// How far the help could scroll at the last draw (`j` stops there),
     /// in lines of the width its text was wrapped to.
     pub(crate) help_max_scroll: Cell<u16>,
@@ -295,6 +297,7 @@ impl App {
             help_max_scroll: Cell::new(u16::MAX),
             help_width: Cell::new(usize::MAX),
             too_small: Cell::new(false),
+            screen: Cell::new(Rect::default()),
             dropped_while_small: false,
             repaint: false,
             error_count: 0,
@@ -321,6 +324,20 @@ impl App {
         }
         if matches!(event, Event::Resize(..)) {
             self.dropped_while_small = false;
+        }
+        // A mouse event off the screen comes from a script only (`@mouse down
+        // 400 10` on 80 columns): said, so that `play --strict` lists it,
+        // where it did nothing without a word.
+        // (a press or a scroll: a drag or a release that leaves the screen
+        // still ends the drag it belongs to)
+        if let Event::Mouse(m) = event
+            && !matches!(m.kind, crossterm::event::MouseEventKind::Drag(_) | crossterm::event::MouseEventKind::Up(_) | crossterm::event::MouseEventKind::Moved)
+        {
+            let screen = self.screen.get();
+            if screen.width > 0 && (m.column >= screen.right() || m.row >= screen.bottom()) {
+                self.fail(format!("mouse event at column {}, row {} is off the {}x{} screen", m.column, m.row, screen.width, screen.height));
+                return;
+            }
         }
         if self.too_small.get() && !matches!(event, Event::Resize(..)) {
             // (nothing shows what a key would do: only q, which the screen

@@ -580,6 +580,7 @@ fn round(v: f64, digits: usize) -> String {
 
 impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
+        self.screen.set(area);
         self.too_small.set(area.width < MIN_WIDTH || area.height < MIN_HEIGHT);
         if self.too_small.get() {
             self.canvas_area.set(Rect::default());
