@@ -173,15 +173,12 @@ pub struct App {
     pub(crate) interrupt: Option<Interrupt>,
     /// The canvas area of the last draw (for mouse mapping).
     pub(crate) canvas_area: Cell<Rect>,
-    /// The whole screen of the last draw (empty before the first).
-    pub(crate) screen: Cell<Rect>,
+    /// The whole screen of the last draw (`None` before the first).
+    pub(crate) screen: Cell<Option<Rect>>,
     /// How far the help could scroll at the last draw (`j` stops there),
     /// in lines of the width its text was wrapped to.
     pub(crate) help_max_scroll: Cell<u16>,
     pub(crate) help_width: Cell<usize>,
-    /// Whether the last draw found the terminal too small for the editor
-    /// (keys then do nothing unseen: only `q` quits, with nothing unsaved).
-    pub(crate) too_small: Cell<bool>,
     /// Whether a key or press was dropped on the too-small screen since the
     /// latest resize (said once a stretch).
     pub(crate) dropped_while_small: bool,
@@ -296,8 +293,7 @@ impl App {
             canvas_area: Cell::new(Rect::default()),
             help_max_scroll: Cell::new(u16::MAX),
             help_width: Cell::new(usize::MAX),
-            too_small: Cell::new(false),
-            screen: Cell::new(Rect::default()),
+            screen: Cell::new(None),
             dropped_while_small: false,
             repaint: false,
             error_count: 0,
@@ -333,13 +329,14 @@ impl App {
         if let Event::Mouse(m) = event
             && !matches!(m.kind, crossterm::event::MouseEventKind::Drag(_) | crossterm::event::MouseEventKind::Up(_) | crossterm::event::MouseEventKind::Moved)
         {
-            let screen = self.screen.get();
-            if screen.width > 0 && (m.column >= screen.right() || m.row >= screen.bottom()) {
+            if let Some(screen) = self.screen.get()
+                && (m.column >= screen.right() || m.row >= screen.bottom())
+            {
                 self.fail(format!("mouse event at column {}, row {} is off the {}x{} screen", m.column, m.row, screen.width, screen.height));
                 return;
             }
         }
-        if self.too_small.get() && !matches!(event, Event::Resize(..)) {
+        if self.too_small() && !matches!(event, Event::Resize(..)) {
             // (nothing shows what a key would do: only q, which the screen
             // offers when nothing is unsaved)
             let quits = matches!(event, Event::Key(k) if k.code == crossterm::event::KeyCode::Char('q')) && !self.is_dirty();
@@ -544,6 +541,12 @@ impl App {
             }
         }
         View::fit(lo, hi, 0.08)
+    }
+
+    /// Whether the last draw found the terminal too small for the editor
+    /// (keys then do nothing unseen: only `q` quits, with nothing unsaved).
+    pub(crate) fn too_small(&self) -> bool {
+        self.screen.get().is_some_and(|s| s.width < view::MIN_WIDTH || s.height < view::MIN_HEIGHT)
     }
 
     pub(crate) fn snapshot(&self, label: &str) -> Snapshot {

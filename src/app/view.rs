@@ -580,9 +580,8 @@ fn round(v: f64, digits: usize) -> String {
 
 impl Widget for &App {
     fn render(self, area: Rect, buf: &mut Buffer) {
-        self.screen.set(area);
-        self.too_small.set(area.width < MIN_WIDTH || area.height < MIN_HEIGHT);
-        if self.too_small.get() {
+        self.screen.set(Some(area));
+        if self.too_small() {
             self.canvas_area.set(Rect::default());
             // (the longest that fits, wrapped: the size needed is kept)
             let then = if self.is_dirty() { "enlarge it (unsaved changes)" } else { "q quits" };
