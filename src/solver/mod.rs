@@ -41,6 +41,7 @@
 pub mod blocks;
 pub mod chain;
 pub mod element;
+mod helper;
 
 use std::fmt;
 
@@ -283,6 +284,8 @@ pub struct Solver {
     /// tangent indefinite though the predictor's own was not: the sub-step
     /// passed a bifurcation (see [`Solver::substep`]).
     split_past_bifurcation: bool,
+    /// The thread that assembles the second half of long curves.
+    helper: helper::Helper,
 }
 
 /// A residual without loads that [`Solver::newton_in`] wrote into
@@ -440,6 +443,7 @@ impl Solver {
             shift_exponent: (SHIFT_EXPONENT_START, false),
             split_saddles: (false, false),
             split_past_bifurcation: false,
+            helper: helper::Helper::default(),
             floors,
         })
     }
@@ -636,11 +640,10 @@ impl Solver {
             let (r1, r2) = self.rest_local[..open].split_at(mid);
             let (f1, f2) = self.floors.rows[..open].split_at_mut(mid);
             let (s1, s2) = self.floors.stamp[..open].split_at_mut(mid);
-            let (first, second) = std::thread::scope(|scope| {
-                let h = scope.spawn(|| assemble_run(&ctx, e2, r2, mid, c2, m2, g2, a2, (f2, s2)));
-                let first = assemble_run(&ctx, e1, r1, 0, c1, m1, g1, a1, (f1, s1));
-                (first, h.join().expect("assembly thread"))
-            });
+            let (first, second) = self.helper.join(
+                || assemble_run(&ctx, e1, r1, 0, c1, m1, g1, a1, (f1, s1)),
+                || assemble_run(&ctx, e2, r2, mid, c2, m2, g2, a2, (f2, s2)),
+            );
             energy = first.energy + second.energy;
             floor = first.energy_floor + second.energy_floor;
             self.krel.diag[mid][(0, 0)] += first.chain_last;
