@@ -13,7 +13,7 @@
 
 use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
@@ -48,7 +48,11 @@ struct Shared {
 /// it).
 #[derive(Default)]
 pub(crate) struct Helper {
-    running: Option<(Arc<Shared>, JoinHandle<()>)>,
+    /// The thread and what it shares; `None` inside if it could not be started.
+    running: OnceLock<Option<(Arc<Shared>, JoinHandle<()>)>>,
+    /// Whether a join is under way (a second one at the same time, from
+    /// another thread sharing the solver, runs its halves itself).
+    busy: AtomicBool,
 }
 
 impl Clone for Helper {
@@ -59,7 +63,7 @@ impl Clone for Helper {
 
 impl std::fmt::Debug for Helper {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(if self.running.is_some() { "Helper(running)" } else { "Helper(none)" })
+        f.write_str(if matches!(self.running.get(), Some(Some(_))) { "Helper(running)" } else { "Helper(none)" })
     }
 }
 
@@ -67,10 +71,13 @@ impl Helper {
     /// Runs `a` here and `b` on the helper thread at the same time, and
     /// returns both results; a panic in either is resumed here once both
     /// have ended. Where no thread can be started, both run here, `a` first.
-    pub(crate) fn join<RA, RB: Send>(&mut self, a: impl FnOnce() -> RA, b: impl FnOnce() -> RB + Send) -> (RA, RB) {
+    pub(crate) fn join<RA, RB: Send>(&self, a: impl FnOnce() -> RA, b: impl FnOnce() -> RB + Send) -> (RA, RB) {
         let Some((shared, handle)) = self.started() else {
             return (a(), b());
         };
+        if self.busy.swap(true, Ordering::Acquire) {
+            return (a(), b());
+        }
         let mut b = Some(b);
         let mut out: Option<thread::Result<RB>> = None;
         let mut job = || {
@@ -98,6 +105,7 @@ impl Helper {
             }
         }
         shared.state.store(IDLE, Ordering::Relaxed);
+        self.busy.store(false, Ordering::Release);
         drop(job);
         let there = out.unwrap_or_else(|| Err(Box::new("the helper thread did not run its job")));
         match (here, there) {
@@ -108,20 +116,34 @@ impl Helper {
 
     /// The running helper, started if there is none yet (`None` if the
     /// system refuses a thread).
-    fn started(&mut self) -> Option<&(Arc<Shared>, JoinHandle<()>)> {
-        if self.running.is_none() {
-            let shared = Arc::new(Shared { state: AtomicU8::new(IDLE), job: Mutex::new(None), asleep: AtomicBool::new(false) });
-            let theirs = Arc::clone(&shared);
-            let handle = thread::Builder::new().name("flexcurve-assembly".into()).spawn(move || serve(&theirs)).ok()?;
-            self.running = Some((shared, handle));
+    fn started(&self) -> Option<&(Arc<Shared>, JoinHandle<()>)> {
+        self.running
+            .get_or_init(|| {
+                let shared = Arc::new(Shared { state: AtomicU8::new(IDLE), job: Mutex::new(None), asleep: AtomicBool::new(false) });
+                let theirs = Arc::clone(&shared);
+                let handle = thread::Builder::new().name("flexcurve-assembly".into()).spawn(move || serve(&theirs)).ok()?;
+                Some((shared, handle))
+            })
+            .as_ref()
+    }
+
+    /// `f` over `0..len` in two halves, `0..mid` here and `mid..len` on the
+    /// helper (`mid` a multiple of four), where `len` is at least
+    /// `parallel_from`; else over the whole here (and the second result is
+    /// `None`).
+    pub(crate) fn halves<R: Send>(&self, len: usize, parallel_from: usize, f: impl Fn(std::ops::Range<usize>) -> R + Sync) -> (R, Option<R>) {
+        if len < parallel_from.max(8) {
+            return (f(0..len), None);
         }
-        self.running.as_ref()
+        let mid = len / 8 * 4;
+        let (a, b) = self.join(|| f(0..mid), || f(mid..len));
+        (a, Some(b))
     }
 }
 
 impl Drop for Helper {
     fn drop(&mut self) {
-        if let Some((shared, handle)) = self.running.take() {
+        if let Some(Some((shared, handle))) = self.running.take() {
             shared.state.store(EXIT, Ordering::SeqCst);
             handle.thread().unpark();
             let _ = handle.join();
@@ -165,7 +187,7 @@ mod tests {
 
     #[test]
     fn both_halves_run_and_return_their_results() {
-        let mut helper = Helper::default();
+        let helper = Helper::default();
         let mut data: Vec<u64> = (0..10_000).collect();
         for round in 0..50u64 {
             let (a, b) = data.split_at_mut(5_000);
@@ -181,7 +203,7 @@ mod tests {
 
     #[test]
     fn a_panic_on_the_helper_reaches_the_caller_and_the_helper_still_serves() {
-        let mut helper = Helper::default();
+        let helper = Helper::default();
         let caught = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| helper.join(|| 1, || -> i32 { panic!("boom") })));
         assert!(caught.is_err());
         assert_eq!(helper.join(|| 2, || 3), (2, 3));
@@ -189,7 +211,7 @@ mod tests {
 
     #[test]
     fn the_helper_wakes_from_sleep_for_a_later_job() {
-        let mut helper = Helper::default();
+        let helper = Helper::default();
         assert_eq!(helper.join(|| 1, || 2), (1, 2));
         std::thread::sleep(super::AWAKE * 3);
         assert_eq!(helper.join(|| 3, || 4), (3, 4));

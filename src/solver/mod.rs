@@ -733,7 +733,7 @@ impl Solver {
     fn residual(&mut self, energy: f64, q: &[f64], f: &[f64], fixed: &[bool], r: &mut [f64]) -> Residual {
         let tol = self.options.tolerance;
         let cheap_floor = 8.0 * self.force_floor();
-        let (max_abs, work, excess, unloaded) = residual_pass(r, fixed, &self.grad, &self.gabs, f, q, tol);
+        let (max_abs, work, excess, unloaded) = residual_pass(&self.helper, r, fixed, &self.grad, &self.gabs, f, q, tol);
         let potential = energy - work;
         // (forces that are not numbers: a chord of zero length, say)
         if max_abs.is_nan() {
@@ -1514,22 +1514,35 @@ impl Solver {
         let chord = |u: &[f64], a: usize, b: usize, q0: &[f64; 6]| (q0[3] + (u[3 * b] - u[3 * a]), q0[4] + (u[3 * b + 1] - u[3 * a + 1]));
         // (atan2 for every turn, four at a time as the assembly's: a turn
         // is not small where a loop is thrown)
+        // (the elements from `from` on, into `acc`; on two threads where
+        // the curve is long, each element's the same bits)
+        let turns = |acc: &mut [f64], from: usize| {
+            let end = from + acc.len();
+            for e0 in (from..end).step_by(4) {
+                let (mut ys, mut xs) = ([0.0f64; 4], [1.0f64; 4]);
+                let mut ends = [(0.0f64, 0.0f64); 4];
+                for k in 0..4.min(end - e0) {
+                    let ((a, b), q0) = (self.pairs[e0 + k], &self.rest_local[e0 + k]);
+                    let ((cx, cy), (nx, ny)) = (chord(q, a, b, q0), chord(trial, a, b, q0));
+                    ys[k] = cx * ny - cy * nx;
+                    xs[k] = cx * nx + cy * ny;
+                    let (dx, dy) = (nx - cx, ny - cy);
+                    ends[k] = (cx * dy - cy * dx, cx * cx + cy * cy);
+                }
+                let turned = wide::f64x4::from(ys).atan2(wide::f64x4::from(xs)).to_array();
+                for k in 0..4.min(end - e0) {
+                    acc[e0 - from + k] = turned[k] - ends[k].0 / ends[k].1;
+                }
+            }
+        };
         let elements = self.pairs.len();
-        for e0 in (0..elements).step_by(4) {
-            let (mut ys, mut xs) = ([0.0f64; 4], [1.0f64; 4]);
-            let mut ends = [(0.0f64, 0.0f64); 4];
-            for k in 0..4.min(elements - e0) {
-                let ((a, b), q0) = (self.pairs[e0 + k], &self.rest_local[e0 + k]);
-                let ((cx, cy), (nx, ny)) = (chord(q, a, b, q0), chord(trial, a, b, q0));
-                ys[k] = cx * ny - cy * nx;
-                xs[k] = cx * nx + cy * ny;
-                let (dx, dy) = (nx - cx, ny - cy);
-                ends[k] = (cx * dy - cy * dx, cx * cx + cy * cy);
-            }
-            let turned = wide::f64x4::from(ys).atan2(wide::f64x4::from(xs)).to_array();
-            for k in 0..4.min(elements - e0) {
-                acc[e0 + k] = turned[k] - ends[k].0 / ends[k].1;
-            }
+        let acc_e = &mut acc[..elements];
+        if elements >= PARALLEL_ELEMENTS {
+            let mid = elements / 8 * 4;
+            let (first, second) = acc_e.split_at_mut(mid);
+            self.helper.join(|| turns(first, 0), || turns(second, mid));
+        } else {
+            turns(acc_e, 0);
         }
         // Per vertex, the mean over its elements, summed in their order.
         for v in 0..self.n {
@@ -1560,27 +1573,34 @@ impl Solver {
         // rounding, else the bound is computed as it always was, so that
         // the verdict near its threshold is the same too.)
         let pi2 = std::f64::consts::PI * std::f64::consts::PI;
-        for ((e, &(i, j)), q0) in self.elements.iter().zip(&self.pairs).zip(&self.rest_local) {
-            let turn = (b[3 * i + 2] - a[3 * i + 2]).abs().max((b[3 * j + 2] - a[3 * j + 2]).abs());
-            let (ux, uy) = (q0[3] + (a[3 * j] - a[3 * i]), q0[4] + (a[3 * j + 1] - a[3 * i + 1]));
-            let (vx, vy) = (q0[3] + (b[3 * j] - b[3 * i]), q0[4] + (b[3 * j + 1] - b[3 * i + 1]));
-            let (dx, dy) = (vx - ux, vy - uy);
-            let (dd2, l2) = (dx * dx + dy * dy, (ux * ux + uy * uy).min(vx * vx + vy * vy));
-            let m = 0.5 - 2.0 * turn;
-            if m > 1e-3 && pi2 * dd2 < 0.99 * (m * m * l2) {
-                continue;
-            }
-            let chord_turn = std::f64::consts::FRAC_PI_2 * (dd2 / l2).sqrt();
-            if turn * 2.0 + 2.0 * chord_turn < 0.5 {
-                continue;
-            }
-            let ma = element::modes(self.model, e, &local_q(q0, a, i, j), q0);
-            let mb = element::modes(self.model, e, &local_q(q0, b, i, j), q0);
-            if (ma.r2 - mb.r2).abs().max((ma.r3 - mb.r3).abs()) > 1.5 {
-                return false;
-            }
+        // (the elements of `range`; on two threads where the curve is long)
+        let within = |mut range: std::ops::Range<usize>| range.all(|e| self.turns_within(e, a, b, pi2));
+        match self.helper.halves(self.elements.len(), PARALLEL_ELEMENTS, within) {
+            (first, Some(second)) => first && second,
+            (all, None) => all,
         }
-        true
+    }
+
+    /// [`Solver::follows_continuously`] for the element `e`.
+    #[inline(always)]
+    fn turns_within(&self, e: usize, a: &[f64], b: &[f64], pi2: f64) -> bool {
+        let ((i, j), q0, e) = (self.pairs[e], &self.rest_local[e], &self.elements[e]);
+        let turn = (b[3 * i + 2] - a[3 * i + 2]).abs().max((b[3 * j + 2] - a[3 * j + 2]).abs());
+        let (ux, uy) = (q0[3] + (a[3 * j] - a[3 * i]), q0[4] + (a[3 * j + 1] - a[3 * i + 1]));
+        let (vx, vy) = (q0[3] + (b[3 * j] - b[3 * i]), q0[4] + (b[3 * j + 1] - b[3 * i + 1]));
+        let (dx, dy) = (vx - ux, vy - uy);
+        let (dd2, l2) = (dx * dx + dy * dy, (ux * ux + uy * uy).min(vx * vx + vy * vy));
+        let m = 0.5 - 2.0 * turn;
+        if m > 1e-3 && pi2 * dd2 < 0.99 * (m * m * l2) {
+            return true;
+        }
+        let chord_turn = std::f64::consts::FRAC_PI_2 * (dd2 / l2).sqrt();
+        if turn * 2.0 + 2.0 * chord_turn < 0.5 {
+            return true;
+        }
+        let ma = element::modes(self.model, e, &local_q(q0, a, i, j), q0);
+        let mb = element::modes(self.model, e, &local_q(q0, b, i, j), q0);
+        !((ma.r2 - mb.r2).abs().max((ma.r3 - mb.r3).abs()) > 1.5)
     }
 
     /// Newton-Raphson on the free dofs of `q`, with line search on the total
@@ -2173,7 +2193,7 @@ impl Solver {
 /// and the largest excess of `|r|` over the tolerance `tol (|grad| + |f|)`,
 /// `gabs` holding the gradient's magnitudes (fixed dofs have none); and
 /// whether every load was `+0.0`.
-fn residual_pass(r: &mut [f64], fixed: &[bool], grad: &[f64], gabs: &[f64], f: &[f64], q: &[f64], tol: f64) -> (f64, f64, f64, bool) {
+fn residual_pass(helper: &helper::Helper, r: &mut [f64], fixed: &[bool], grad: &[f64], gabs: &[f64], f: &[f64], q: &[f64], tol: f64) -> (f64, f64, f64, bool) {
     let (mut max_abs, mut work, mut excess, mut nan) = (0.0f64, 0.0, f64::NEG_INFINITY, false);
     let unloaded = unloaded(f);
     if unloaded {
@@ -2181,34 +2201,26 @@ fn residual_pass(r: &mut [f64], fixed: &[bool], grad: &[f64], gabs: &[f64], f: &
         // and the unknowns (a third less memory traffic), with the same
         // values: `g - 0.0` is `g`, and the work is `+0.0` for finite
         // unknowns (non-finite ones make the energy non-finite anyway).
-        // Four lanes of maxima, so that their comparisons overlap: the
-        // largest of a set does not depend on the order (NaN never wins,
-        // and neither `|r|` nor `|r| - tol |g|` is ever `-0.0`).
-        let (mut lane_abs, mut lane_excess, mut lane_nan) = ([0.0f64; 4], [f64::NEG_INFINITY; 4], [false; 4]);
-        let quads = r.len() / 4 * 4;
-        let (gq, aq) = (&grad[..quads], &gabs[..quads]);
-        for ((rs, fx), (gs, ga)) in r[..quads].chunks_exact_mut(4).zip(fixed[..quads].chunks_exact(4)).zip(gq.chunks_exact(4).zip(aq.chunks_exact(4))) {
-            for k in 0..4 {
-                rs[k] = if fx[k] { 0.0 } else { gs[k] };
-                let a = rs[k].abs();
-                lane_nan[k] |= a.is_nan();
-                lane_abs[k] = if a > lane_abs[k] { a } else { lane_abs[k] };
-                let over = a - tol * ga[k];
-                lane_excess[k] = if over > lane_excess[k] { over } else { lane_excess[k] };
-            }
-        }
-        for i in quads..r.len() {
-            r[i] = if fixed[i] { 0.0 } else { grad[i] };
-            let a = r[i].abs();
-            nan |= a.is_nan();
+        // On two threads where the curve is long: the largest of a set does
+        // not depend on the order (NaN never wins, and neither `|r|` nor
+        // `|r| - tol |g|` is ever `-0.0`).
+        let len = r.len();
+        let parts = if len >= 3 * PARALLEL_ELEMENTS {
+            let mid = len / 8 * 4;
+            let (r1, r2) = r.split_at_mut(mid);
+            let (first, second) = helper.join(
+                || unloaded_pass(r1, &fixed[..mid], &grad[..mid], &gabs[..mid], tol),
+                || unloaded_pass(r2, &fixed[mid..], &grad[mid..len], &gabs[mid..len], tol),
+            );
+            [first, second]
+        } else {
+            let all = unloaded_pass(r, fixed, grad, gabs, tol);
+            [all, all]
+        };
+        for (a, e, n) in parts {
             max_abs = if a > max_abs { a } else { max_abs };
-            let over = a - tol * gabs[i];
-            excess = if over > excess { over } else { excess };
-        }
-        for k in 0..4 {
-            max_abs = if lane_abs[k] > max_abs { lane_abs[k] } else { max_abs };
-            excess = if lane_excess[k] > excess { lane_excess[k] } else { excess };
-            nan |= lane_nan[k];
+            excess = if e > excess { e } else { excess };
+            nan |= n;
         }
     } else {
         let dofs = r.iter_mut().zip(fixed).zip(grad.iter().zip(gabs)).zip(f.iter().zip(q));
@@ -2224,6 +2236,41 @@ fn residual_pass(r: &mut [f64], fixed: &[bool], grad: &[f64], gabs: &[f64], f: &
     }
     // (a NaN entry, which no comparison above lets win: its largest entry is NaN)
     (if nan { f64::NAN } else { max_abs }, work, excess, unloaded)
+}
+
+/// The unloaded residual of [`residual_pass`] over its dofs: `r` the
+/// gradient, zero where `fixed`; its largest magnitude, largest excess over
+/// `tol` times `gabs`, and whether one was NaN. Four lanes of maxima, so
+/// that their comparisons overlap.
+fn unloaded_pass(r: &mut [f64], fixed: &[bool], grad: &[f64], gabs: &[f64], tol: f64) -> (f64, f64, bool) {
+    let (mut max_abs, mut excess, mut nan) = (0.0f64, f64::NEG_INFINITY, false);
+    let (mut lane_abs, mut lane_excess, mut lane_nan) = ([0.0f64; 4], [f64::NEG_INFINITY; 4], [false; 4]);
+    let quads = r.len() / 4 * 4;
+    let (gq, aq) = (&grad[..quads], &gabs[..quads]);
+    for ((rs, fx), (gs, ga)) in r[..quads].chunks_exact_mut(4).zip(fixed[..quads].chunks_exact(4)).zip(gq.chunks_exact(4).zip(aq.chunks_exact(4))) {
+        for k in 0..4 {
+            rs[k] = if fx[k] { 0.0 } else { gs[k] };
+            let a = rs[k].abs();
+            lane_nan[k] |= a.is_nan();
+            lane_abs[k] = if a > lane_abs[k] { a } else { lane_abs[k] };
+            let over = a - tol * ga[k];
+            lane_excess[k] = if over > lane_excess[k] { over } else { lane_excess[k] };
+        }
+    }
+    for i in quads..r.len() {
+        r[i] = if fixed[i] { 0.0 } else { grad[i] };
+        let a = r[i].abs();
+        nan |= a.is_nan();
+        max_abs = if a > max_abs { a } else { max_abs };
+        let over = a - tol * gabs[i];
+        excess = if over > excess { over } else { excess };
+    }
+    for k in 0..4 {
+        max_abs = if lane_abs[k] > max_abs { lane_abs[k] } else { max_abs };
+        excess = if lane_excess[k] > excess { lane_excess[k] } else { excess };
+        nan |= lane_nan[k];
+    }
+    (max_abs, excess, nan)
 }
 
 /// Whether every load of `f` is `+0.0`.
@@ -2650,12 +2697,15 @@ mod tests {
     /// The residual pass without loads (four lanes, no loads read) against
     /// the pass with them, given the same all-zero loads: the same residual,
     /// largest entry, work and excess, bit for bit, on every length up to 13
-    /// and a long one, with fixed dofs and NaN, infinite and zero gradients
-    /// on every lane.
+    /// and long ones (the longest in halves on two threads), with fixed dofs
+    /// and NaN, infinite and zero gradients on every lane.
     #[test]
     fn the_unloaded_residual_pass_matches_the_loaded_one_bit_for_bit() {
         let mut rnd = noise(11);
-        for len in (0..14).chain([1001]) {
+        let helper = helper::Helper::default();
+        // (the last lengths in two halves on two threads, the halves' ends
+        // in and past the lanes of four)
+        for len in (0..14).chain([1001, 3 * PARALLEL_ELEMENTS, 3 * PARALLEL_ELEMENTS + 7]) {
             for special in [None, Some(f64::NAN), Some(f64::INFINITY), Some(-0.0), Some(1e3)] {
                 let at = (rnd().abs() * len as f64) as usize;
                 let mut grad: Vec<f64> = (0..len).map(|_| rnd() * 10f64.powi((rnd() * 6.0) as i32)).collect();
@@ -2667,7 +2717,7 @@ mod tests {
                 let q: Vec<f64> = (0..len).map(|_| rnd()).collect();
                 let zero = vec![0.0; len];
                 let (mut r, mut r_ref) = (vec![7.0; len], vec![7.0; len]);
-                let got = residual_pass(&mut r, &fixed, &grad, &gabs, &zero, &q, 1e-3);
+                let got = residual_pass(&helper, &mut r, &fixed, &grad, &gabs, &zero, &q, 1e-3);
                 assert!(got.3, "zero loads are no loads");
                 // the loaded pass, made to run on the same zero loads
                 let (mut max_abs, mut work, mut excess, mut nan) = (0.0f64, 0.0, f64::NEG_INFINITY, false);
@@ -2689,7 +2739,7 @@ mod tests {
                 let free_nan = special.is_some_and(f64::is_nan) && at < len && !fixed[at];
                 assert_eq!(got.0.is_nan(), free_nan, "length {len}, {special:?} at {at}");
                 let (mut lr, zeros) = (vec![7.0; len], vec![-0.0; len]);
-                let loaded = residual_pass(&mut lr, &fixed, &grad, &gabs, &zeros, &q, 1e-3);
+                let loaded = residual_pass(&helper, &mut lr, &fixed, &grad, &gabs, &zeros, &q, 1e-3);
                 assert!((!loaded.3 || len == 0) && loaded.0.is_nan() == free_nan, "the loaded pass, length {len}, {special:?} at {at}");
                 let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
                 assert_eq!(bits(&r), bits(&r_ref), "residual, length {len}, {special:?} at {at}");
@@ -2813,6 +2863,51 @@ mod tests {
             if reference { pass += 1 } else { fail += 1 }
         }
         assert!(pass > 50 && fail > 50, "{pass} continuous, {fail} jumps");
+    }
+
+    /// On a curve long enough for two threads, the continuity check and the
+    /// predictor's chord turns split their elements in halves: a jump in
+    /// either half, or at the element where they meet, is seen, and the
+    /// turns are each element's as computed alone (the four-lane grouping
+    /// of a curve of one element less than a multiple of four included).
+    #[test]
+    fn long_curves_check_and_turn_their_elements_in_halves_as_alone() {
+        let mut rnd = noise(13);
+        for (n, closed) in [(2 * PARALLEL_ELEMENTS + 3, false), (2 * PARALLEL_ELEMENTS + 2, true)] {
+            let points: Vec<Point> = (0..n).map(|k| Point::new(k as f64, 0.1 * rnd())).collect();
+            let curve = Curve::new(points, closed).unwrap();
+            let s = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+            let elements = s.pairs.len();
+            let a: Vec<f64> = (0..3 * n).map(|_| 0.01 * rnd()).collect();
+            assert!(s.follows_continuously(&a, &a));
+            let mid = elements / 8 * 4;
+            for e in [3, mid - 1, mid, elements - 1] {
+                let mut b = a.clone();
+                // (element e's end vertex turned by 2.5 radians alone)
+                let (_, j) = s.pairs[e];
+                b[3 * j + 2] += 2.5;
+                assert!(largest_mode_change(&s, &a, &b) > 1.5);
+                assert!(!s.follows_continuously(&a, &b), "a jump at element {e} of {elements}");
+            }
+            // the predictor's turns, against each element's alone
+            // (displacements, as the solver's unknowns)
+            let q = a.clone();
+            let trial: Vec<f64> = q.iter().map(|v| v + 0.3 * rnd()).collect();
+            let fixed = vec![false; 3 * n];
+            let mut turned = trial.clone();
+            let mut acc = vec![0.0; 3 * n];
+            s.turn_with_chords(&q, &mut turned, &fixed, &mut acc);
+            for e in 0..elements {
+                let ((i, j), q0) = (s.pairs[e], &s.rest_local[e]);
+                let chord = |u: &[f64]| (q0[3] + (u[3 * j] - u[3 * i]), q0[4] + (u[3 * j + 1] - u[3 * i + 1]));
+                let ((cx, cy), (nx, ny)) = (chord(&q), chord(&trial));
+                let lanes = |v: f64| wide::f64x4::from([v, 0.0, 0.0, 0.0]);
+                let t = lanes(cx * ny - cy * nx).atan2(lanes(cx * nx + cy * ny)).to_array()[0];
+                let (dx, dy) = (nx - cx, ny - cy);
+                let alone = t - (cx * dy - cy * dx) / (cx * cx + cy * cy);
+                assert_eq!(acc[e].to_bits(), alone.to_bits(), "element {e} of {elements}");
+            }
+        }
     }
 
     /// A motion whose cheap bound is 0.5 to within rounding while its
