@@ -249,6 +249,55 @@ fn a_count_of_zero_is_one_but_on_g() {
     assert_eq!(a.selected(), 0, "0G selects vertex 0");
 }
 
+/// The command line edits where its cursor is (a mistyped path fixed
+/// without retyping it) and recalls earlier lines with Up and Down, those
+/// beginning with what is typed first; Esc drops it, Backspace on an empty
+/// line leaves it, as before.
+#[test]
+fn the_command_line_edits_at_its_cursor_and_recalls_earlier_lines() {
+    let dir = std::env::temp_dir().join(format!("flexcurve-line-edit-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let nokey = |c| code(c, KeyModifiers::NONE);
+    let ctrl = |c| code(KeyCode::Char(c), KeyModifiers::CONTROL);
+    let mut a = default_app();
+    // ":w DIR/ot.json", then the cursor back to "t" and "u" typed there
+    let mut events = keys(&format!(":w {}/ot.json", dir.display()));
+    events.extend(vec![nokey(KeyCode::Left); 6]);
+    events.push(key('u'));
+    drive(&mut a, events);
+    let fixed = format!("w {}/out.json", dir.display());
+    assert!(matches!(a.mode(), Mode::CommandLine(l) if l.text() == fixed), "{:?}", a.mode());
+    drive(&mut a, vec![nokey(KeyCode::Enter)]);
+    assert!(dir.join("out.json").exists() && !dir.join("ot.json").exists(), "{:?}", a.message());
+    // C-w deletes the path; C-u the rest; Del under the cursor; C-b, C-e the ends
+    drive(&mut a, keys(":w a b"));
+    drive(&mut a, vec![ctrl('w')]);
+    assert!(matches!(a.mode(), Mode::CommandLine(l) if l.text() == "w a "), "{:?}", a.mode());
+    drive(&mut a, vec![ctrl('b'), nokey(KeyCode::Delete), ctrl('e')]);
+    assert!(matches!(a.mode(), Mode::CommandLine(l) if l.text() == " a " && l.split().1.is_empty()), "{:?}", a.mode());
+    drive(&mut a, vec![ctrl('u')]);
+    assert!(matches!(a.mode(), Mode::CommandLine(l) if l.text().is_empty()), "{:?}", a.mode());
+    drive(&mut a, vec![nokey(KeyCode::Backspace)]);
+    assert_eq!(a.mode(), &Mode::Normal, "Backspace on an empty line leaves it");
+    // recall: ":12", ":30", then ":" Up Up Enter runs ":12" again
+    drive(&mut a, keys(":12
+:30
+"));
+    assert_eq!(a.selected(), 30);
+    drive(&mut a, keys(":"));
+    drive(&mut a, vec![nokey(KeyCode::Up), nokey(KeyCode::Up), nokey(KeyCode::Enter)]);
+    assert_eq!(a.selected(), 12);
+    // what is typed first filters: ":w" Up recalls the save, not the numbers
+    drive(&mut a, keys(":w"));
+    drive(&mut a, vec![nokey(KeyCode::Up)]);
+    assert!(matches!(a.mode(), Mode::CommandLine(l) if l.text().ends_with("out.json")), "{:?}", a.mode());
+    drive(&mut a, vec![nokey(KeyCode::Down)]);
+    assert!(matches!(a.mode(), Mode::CommandLine(l) if l.text() == "w"), "back to what was typed: {:?}", a.mode());
+    drive(&mut a, vec![nokey(KeyCode::Esc)]);
+    assert_eq!(a.mode(), &Mode::Normal);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// `:w FILE` does not write over a file that exists and is not a scene (a
 /// mistyped name replaced it); `:w!` does; a scene is written over, so that
 /// a script's `:w out.json` runs again.

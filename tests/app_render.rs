@@ -218,6 +218,40 @@ fn a_long_command_line_scrolls_to_its_end() {
     assert_eq!(over.lines().last().unwrap(), "… 012345678901234567890123456█");
 }
 
+/// The cursor moved into the command line shows as the character under
+/// it in reverse video (no colour), the text after it beside it; on a line
+/// wider than the screen the cursor stays in sight and the text past it is
+/// cut behind a `…`.
+#[test]
+fn the_command_line_cursor_shows_inside_the_line() {
+    let left = |n: usize| vec![Event::Key(KeyEvent::new(KeyCode::Left, KeyModifiers::NONE)); n];
+    let mut events = keys(":w out.json");
+    events.extend(left(5));
+    let mut terminal = Terminal::new(TestBackend::new(30, 8)).unwrap();
+    let mut last: Option<Buffer> = None;
+    app::run(&mut terminal, &mut default_app(), &mut events.into_iter(), &mut |_, buf| last = Some(buf.clone())).unwrap();
+    let buf = last.unwrap();
+    assert_eq!(text(&buf).lines().last().unwrap().trim_end(), ":w out.json");
+    let row = buf.area.height - 1;
+    let reversed: Vec<u16> = (0..30).filter(|&x| buf[(x, row)].modifier.contains(ratatui::style::Modifier::REVERSED)).collect();
+    assert_eq!(reversed, [6], "the cursor on the '.'");
+    assert_eq!(buf[(6, row)].symbol(), ".");
+    // a long line, the cursor near its start: the start shown, the rest cut
+    let long = ":w /tmp/a_very_long_file_name_here_and_more_and_more.json";
+    let mut events = keys(long);
+    events.push(Event::Key(KeyEvent::new(KeyCode::Home, KeyModifiers::NONE)));
+    events.extend(vec![Event::Key(KeyEvent::new(KeyCode::Right, KeyModifiers::NONE)); 3]);
+    let shown = screen(&mut default_app(), 30, 8, events);
+    let last = shown.lines().last().unwrap();
+    assert!(last.starts_with(":w /tmp/a_very") && last.ends_with('…') && last.chars().count() == 30, "{shown}");
+    // the cursor far into it: scrolled so that it is in sight
+    let mut events = keys(long);
+    events.extend(left(10));
+    let shown = screen(&mut default_app(), 30, 8, events);
+    let last = shown.lines().last().unwrap();
+    assert!(last.starts_with('…') && last.ends_with("and_more.json") && last.chars().count() == 30, "{shown}");
+}
+
 /// Counts what reaches the terminal: bytes, writes and flushes.
 #[derive(Clone, Default)]
 struct Meter(std::rc::Rc<std::cell::Cell<(usize, usize, usize)>>);

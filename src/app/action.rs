@@ -60,8 +60,9 @@ pub enum Action {
     HelpScrollDown,
     HelpScrollUp,
     CommandLine,
-    CommandInsert(char),
-    CommandBackspace,
+    /// An edit of the command line being typed (a backspace on an empty
+    /// one leaves it).
+    CommandEdit(super::line_edit::Edit),
     CommandExecute,
     Cancel,
     /// The message cleared, nothing else (the Esc of an Esc and a digit

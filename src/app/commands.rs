@@ -69,7 +69,7 @@ pub const COMMANDS: &[Command] = &[
     cmd("cancel", Action::Cancel, &["<Esc>"], "clear the count and the message"),
 ];
 
-/// The commands typed after `:` (name, help).
+/// The commands typed after `:` (name, help), then the keys that edit the line.
 pub const LINE_COMMANDS: &[(&str, &str)] = &[
     (":w", "save to the scene's file"),
     (":w FILE", "save to FILE (it becomes the scene's file; not over a non-scene)"),
@@ -78,6 +78,11 @@ pub const LINE_COMMANDS: &[(&str, &str)] = &[
     (":q", "quit (asks when there are unsaved changes)"),
     (":q!", "quit without saving"),
     (":N", "select vertex N (a number)"),
+    ("<Left> <Right>", "move the cursor in the line"),
+    ("<Home> <End>", "move it to the line's start / end (C-b and C-e too)"),
+    ("<BS> <Del>", "delete before / under the cursor (BS on an empty line leaves it)"),
+    ("<C-u> <C-w>", "delete to the line's start / the word before the cursor"),
+    ("<Up> <Down>", "recall earlier lines that begin with what is typed"),
 ];
 
 /// What the mouse does.

@@ -8,6 +8,7 @@ use crossterm::event::{Event, KeyCode, KeyEvent, KeyModifiers, MouseButton, Mous
 
 use super::Mode;
 use super::action::Action;
+use super::line_edit::Edit;
 use super::commands::{COMMANDS, Key, parse_key};
 
 /// The largest count: `99999999l` is clamped to this, so a typo cannot ask
@@ -121,15 +122,29 @@ impl Keymap {
                     _ => None,
                 }
             }
-            Mode::CommandLine(_) => match key.code {
-                KeyCode::Enter => Some((Action::CommandExecute, None)),
-                KeyCode::Esc => Some((Action::Cancel, None)),
-                KeyCode::Backspace => Some((Action::CommandBackspace, None)),
-                KeyCode::Char(c) if !key.mods.contains(KeyModifiers::CONTROL) => {
-                    Some((Action::CommandInsert(c), None))
-                }
-                _ => None,
-            },
+            Mode::CommandLine(_) => {
+                let control = key.mods.contains(KeyModifiers::CONTROL);
+                let edit = match key.code {
+                    KeyCode::Enter => return Some((Action::CommandExecute, None)),
+                    KeyCode::Esc => return Some((Action::Cancel, None)),
+                    KeyCode::Backspace => Edit::Backspace,
+                    KeyCode::Char('h') if control => Edit::Backspace,
+                    KeyCode::Delete => Edit::Delete,
+                    KeyCode::Left => Edit::Left,
+                    KeyCode::Right => Edit::Right,
+                    KeyCode::Home => Edit::Home,
+                    KeyCode::Char('b') if control => Edit::Home,
+                    KeyCode::End => Edit::End,
+                    KeyCode::Char('e') if control => Edit::End,
+                    KeyCode::Up => Edit::Older,
+                    KeyCode::Down => Edit::Newer,
+                    KeyCode::Char('u') if control => Edit::DeleteToStart,
+                    KeyCode::Char('w') if control => Edit::DeleteWord,
+                    KeyCode::Char(c) if !control => Edit::Insert(c),
+                    _ => return None,
+                };
+                Some((Action::CommandEdit(edit), None))
+            }
             Mode::ConfirmQuit => match key.code {
                 KeyCode::Char('y') | KeyCode::Char('Y') => Some((Action::ConfirmYes, None)),
                 KeyCode::Char('n') | KeyCode::Char('N') => Some((Action::ConfirmNo, None)),

@@ -12,6 +12,7 @@ pub mod action;
 pub mod commands;
 pub mod image_layer;
 pub mod keymap;
+pub mod line_edit;
 pub mod run;
 pub mod transform;
 pub mod update;
@@ -39,7 +40,7 @@ pub enum Mode {
     /// The help overlay, scrolled to show `top` first.
     Help { top: HelpTop },
     /// Typing a `:` command.
-    CommandLine(String),
+    CommandLine(line_edit::LineEdit),
     /// Quit asked with unsaved changes: save first?
     ConfirmQuit,
 }
@@ -182,6 +183,8 @@ pub struct App {
     /// Whether a key or press was dropped on the too-small screen since the
     /// latest resize (said once a stretch).
     pub(crate) dropped_while_small: bool,
+    /// The command lines run, oldest first, for recall with Up and Down.
+    pub(crate) history: Vec<String>,
     /// Whether the next draw paints every cell (C-l), not only the changed.
     pub(crate) repaint: bool,
     /// Error messages shown since the editor opened (each `fail`).
@@ -295,6 +298,7 @@ impl App {
             help_width: Cell::new(usize::MAX),
             screen: Cell::new(None),
             dropped_while_small: false,
+            history: Vec::new(),
             repaint: false,
             error_count: 0,
         };

@@ -10,6 +10,7 @@ use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use super::action::Action;
+use super::line_edit::{self, LineEdit};
 use super::{App, Drag, HelpTop, Message, Mode, SolveInfo};
 use crate::model::{Constraints, Dof, Load, Material, ModelKind, Point, State, Theory, Vector};
 use crate::solver::{Equilibrium, SolveError, Solver, Step};
@@ -157,24 +158,19 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
         // grown since scrolls less far)
         Action::HelpScrollDown => app.scroll_help(|row| row.saturating_add(usize::from(lines))),
         Action::HelpScrollUp => app.scroll_help(|row| row.saturating_sub(usize::from(lines))),
-        Action::CommandLine => app.mode = Mode::CommandLine(String::new()),
-        Action::CommandInsert(c) => {
-            if let Mode::CommandLine(s) = &mut app.mode
-                && s.len() < 4096
-            {
-                s.push(c);
-            }
-        }
-        Action::CommandBackspace => {
-            if let Mode::CommandLine(s) = &mut app.mode
-                && s.pop().is_none()
+        Action::CommandLine => app.mode = Mode::CommandLine(LineEdit::new()),
+        Action::CommandEdit(edit) => {
+            if let Mode::CommandLine(line) = &mut app.mode
+                && !line.apply(edit, &app.history)
             {
                 app.mode = Mode::Normal;
             }
         }
         Action::CommandExecute => {
-            if let Mode::CommandLine(s) = std::mem::replace(&mut app.mode, Mode::Normal) {
-                app.execute_line(s.trim());
+            if let Mode::CommandLine(line) = std::mem::replace(&mut app.mode, Mode::Normal) {
+                let line = line.text().trim();
+                line_edit::remember(&mut app.history, line);
+                app.execute_line(line);
             }
         }
         Action::Cancel => {

@@ -17,6 +17,7 @@ use ratatui::widgets::{Block, Clear, Paragraph, Widget, Wrap};
 
 use super::commands::{COMMANDS, LEGEND, LINE_COMMANDS, MOUSE, keys_text};
 use super::transform::Viewport;
+use super::line_edit::LineEdit;
 use super::{App, HelpTop, Mode};
 use crate::model::{Dof, Point};
 
@@ -318,10 +319,8 @@ impl App {
 
     /// The bottom row: command line, question, message or hints.
     fn bottom_line(&self, width: usize) -> Line<'_> {
-        if let Mode::CommandLine(s) = &self.mode {
-            // (one row, scrolled so that its end, where typing goes, stays
-            // in sight: a long path used to wrap and lose its tail)
-            return Line::from(scrolled_to_end(&format!(":{s}█"), width));
+        if let Mode::CommandLine(line) = &self.mode {
+            return command_line(line, width);
         }
         if self.mode == Mode::ConfirmQuit {
             // (within the three rows a message may take)
@@ -552,24 +551,64 @@ fn first_that_fits<const N: usize>(variants: [String; N], fits: impl Fn(&str) ->
 
 /// `text` if it fits in `width` columns, else as much of its end as fits
 /// behind a `…`.
-fn scrolled_to_end(text: &str, width: usize) -> String {
+/// The command line on one row of `width` columns: `:`, the text, and the
+/// cursor, a `█` at the end or the character under it in reverse video
+/// (no colour needed). Where it does not fit (a long path used to wrap and
+/// lose its tail), the cursor stays in sight: the line's end is shown if
+/// the cursor is near it, else its start if the cursor is near that, else
+/// the stretch around the cursor, a `…` where text is cut.
+fn command_line(line: &LineEdit, width: usize) -> Line<'static> {
     let columns = |t: &str| Span::raw(t).width();
-    if columns(text) <= width {
-        return text.to_string();
-    }
-    // From the end, glyph by glyph, while the tail and the `…` fit (at one
-    // column, the last glyph alone: the cursor stays in sight).
-    let room = if width > 1 { width - 1 } else { width };
+    let (before, after) = line.split();
+    let mut rest = after.chars();
+    let under = rest.next();
+    let cursor = under.map_or("█".to_string(), String::from);
+    let (head, tail) = (format!(":{before}"), rest.as_str());
+    let (wh, wc, wt) = (columns(&head), columns(&cursor), columns(tail));
+    let room = width.saturating_sub(wc);
+    let (head, tail) = if room == 0 {
+        (String::new(), String::new())
+    } else if wh + wc + wt <= width {
+        (head, tail.to_string())
+    } else if wt < room {
+        (format!("…{}", suffix_within(&head, room - wt - 1)), tail.to_string())
+    } else if wh < room {
+        let left = room - wh;
+        (head, format!("{}…", prefix_within(tail, left.saturating_sub(1))))
+    } else {
+        // (a third of the room before the cursor, the rest after it)
+        let keep = room.saturating_sub(2) / 3;
+        let after = room.saturating_sub(keep + 2);
+        (format!("…{}", suffix_within(&head, keep)), format!("{}…", prefix_within(tail, after)))
+    };
+    let cursor = if under.is_some() { Span::styled(cursor, Style::default().add_modifier(Modifier::REVERSED)) } else { Span::raw(cursor) };
+    Line::from(vec![Span::raw(head), cursor, Span::raw(tail)])
+}
+
+/// The longest end of `text` at most `width` columns wide.
+fn suffix_within(text: &str, width: usize) -> &str {
     let (mut start, mut used) = (text.len(), 0);
     for (i, c) in text.char_indices().rev() {
-        let w = columns(&text[i..i + c.len_utf8()]);
-        if used + w > room {
+        let w = Span::raw(&text[i..i + c.len_utf8()]).width();
+        if used + w > width {
             break;
         }
         (start, used) = (i, used + w);
     }
-    let tail = &text[start..];
-    if width > 1 { format!("…{tail}") } else { tail.to_string() }
+    &text[start..]
+}
+
+/// The longest start of `text` at most `width` columns wide.
+fn prefix_within(text: &str, width: usize) -> &str {
+    let (mut end, mut used) = (0, 0);
+    for (i, c) in text.char_indices() {
+        let w = Span::raw(&text[i..i + c.len_utf8()]).width();
+        if used + w > width {
+            break;
+        }
+        (end, used) = (i + c.len_utf8(), used + w);
+    }
+    &text[..end]
 }
 
 /// A float rounded to `digits` decimals for display, without "-0".
@@ -666,16 +705,32 @@ mod tests {
         assert_eq!(clip((f64::NAN, 0.0), (1.0, 1.0), r, r), None);
     }
 
-    #[test]
-    fn a_scrolled_line_keeps_its_end_in_the_width() {
-        assert_eq!(scrolled_to_end(":w a█", 10), ":w a█");
-        assert_eq!(scrolled_to_end(":w abcdef█", 6), "…cdef█");
-        assert_eq!(scrolled_to_end(":w abc█", 1), "█", "the cursor alone");
-        assert_eq!(scrolled_to_end(":w 漢字█", 4), "…字█", "wide glyphs by their columns");
-        let long = format!(":w {}█", "x".repeat(4096));
-        assert_eq!(scrolled_to_end(&long, 80).chars().count(), 80);
+    /// A command line typed as `typed`, the cursor moved `left` characters
+    /// back, as shown in `width` columns (and the columns it takes).
+    fn shown(typed: &str, left: usize, width: usize) -> (String, usize) {
+        let mut line = LineEdit::with_text(typed);
+        for _ in 0..left {
+            line.apply(super::super::line_edit::Edit::Left, &[]);
+        }
+        let shown = command_line(&line, width);
+        (shown.spans.iter().map(|s| s.content.as_ref()).collect(), shown.width())
     }
 
+    #[test]
+    fn the_command_line_keeps_its_cursor_in_the_width() {
+        assert_eq!(shown("w a", 0, 10), (":w a█".into(), 5));
+        assert_eq!(shown("w abcdef", 0, 6), ("…cdef█".into(), 6), "the end, where typing goes");
+        assert_eq!(shown("w abc", 0, 1), ("█".into(), 1), "the cursor alone");
+        assert_eq!(shown("w 漢字", 0, 4), ("…字█".into(), 4), "wide glyphs by their columns");
+        let long = format!("w {}", "x".repeat(4096));
+        assert_eq!(shown(&long, 0, 80).1, 80);
+        // the cursor inside: near the end, the start, or in the middle
+        assert_eq!(shown("w abcdefgh", 2, 8), ("…bcdefgh".into(), 8), "near the end: the end");
+        assert_eq!(shown("w abcdefgh", 9, 8), (":w abcd…".into(), 8), "near the start: the start");
+        let middle = format!("w {}Y{}", "x".repeat(20), "z".repeat(20));
+        assert_eq!(shown(&middle, 21, 12), ("…xxxYzzzzzz…".into(), 12), "else around the cursor");
+        assert_eq!(shown("w abcdefgh", 2, 1), ("g".into(), 1), "the cursor alone");
+    }
     #[test]
     fn rounding_never_shows_minus_zero() {
         assert_eq!(round(-0.0001, 3), "0.000");
