@@ -393,6 +393,16 @@ fn a_constraint_that_prescribes_nothing() {
     );
 }
 
+/// A dof named twice in `fix` (a typo for `["x", "y"]`, most likely) is
+/// refused at the second, where it was accepted without a word.
+#[test]
+fn a_dof_named_twice_in_fix() {
+    let text = scene("  \"constraints\": [ { \"vertex\": 2, \"fix\": [\"x\", \"theta\", \"x\"] } ]");
+    check(&text, &["constraints[0].fix[2]", "\"x\" is named twice in \"fix\""], "\"x\"] }");
+    let text = scene("  \"constraints\": [ { \"vertex\": 2, \"fix\": [\"x\", \"y\", \"theta\"] } ]");
+    assert!(Scene::read(&text).is_ok());
+}
+
 #[test]
 fn not_utf8() {
     let mut bytes = b"{\n  \"version\": 1, \"x\": \"".to_vec();

@@ -775,6 +775,13 @@ impl Scene {
             for (j, name) in c.fix.iter().flatten().enumerate() {
                 let dof = parse_dof(name)
                     .map_err(|e| SceneError::at(cp.key("fix").index(j), e.to_string()))?;
+                // (a dof named twice is a typo, most likely for another one)
+                if prescribed.iter().any(|&(d, _)| d == dof) {
+                    return Err(SceneError::at(
+                        cp.key("fix").index(j),
+                        format!("\"{name}\" is named twice in \"fix\" (the dofs are \"x\", \"y\" and \"theta\")"),
+                    ));
+                }
                 prescribed.push((dof, state.dof(c.vertex, dof)));
             }
             if let Some(p) = c.position {
