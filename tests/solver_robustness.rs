@@ -1402,3 +1402,65 @@ fn many_pins_before_a_long_free_stretch_take_the_chain_solve() {
         assert!(tested <= reference, "step {s}: {tested} iterations against {reference}");
     }
 }
+
+/// Constraints that squeeze a short rod onto a point (a newcomer's scenes:
+/// 3 and 4 vertices with both ends pinned at one point; 3 vertices clamped
+/// at their rest positions with the ends turned half a turn apart) are
+/// refused as a collapse, naming the segment, where the solver used to
+/// report them converged on a point with a residual of 5 to 3e26 (the
+/// round-off floors of a zero-length chord accept anything). A longer rod
+/// with the same pins folds into a loop, each chord near its rest length;
+/// a rod whose ends are brought together with its middle vertex held on
+/// their line folds there (its path passes through a collapse and snaps
+/// out of it: only the end is judged).
+#[test]
+fn a_rod_squeezed_onto_a_point_is_a_collapse_not_an_equilibrium() {
+    let line = |n: usize| Curve::new((0..n).map(|i| Point::new(i as f64, 0.0)).collect(), false).unwrap();
+    let cases: [(usize, Vec<(usize, Dof, f64)>); 3] = [
+        (3, vec![(0, Dof::X, 0.0), (0, Dof::Y, 0.0), (2, Dof::X, 0.0), (2, Dof::Y, 0.0)]),
+        (4, vec![(0, Dof::X, 0.0), (0, Dof::Y, 0.0), (3, Dof::X, 0.0), (3, Dof::Y, 0.0)]),
+        (3, vec![(0, Dof::X, 0.0), (0, Dof::Y, 0.0), (0, Dof::Theta, 0.0), (2, Dof::X, 2.0), (2, Dof::Y, 0.0), (2, Dof::Theta, 3.14159)]),
+    ];
+    for (n, pins) in cases {
+        let curve = line(n);
+        let mut cons = Constraints::new();
+        for &(v, d, x) in &pins {
+            cons.set(v, d, x);
+        }
+        let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+        let rest = State::rest(&curve);
+        match solver.solve(step(&rest, &cons)) {
+            Err(SolveError::Collapsed { from, to, .. }) => {
+                assert_eq!(to, from + 1, "{n} vertices: a segment");
+                let e = SolveError::Collapsed { from, to, iterations: 1 }.to_string();
+                assert!(e.contains(&format!("vertex {from} to {to} collapsed")), "{e}");
+            }
+            other => panic!("{n} vertices, {pins:?}: {other:?}"),
+        }
+    }
+    let chords_within = |eq: &flexcurve::solver::Equilibrium, n: usize, lo: f64| {
+        (0..n - 1).all(|v| (eq.state.point(v + 1) - eq.state.point(v)).norm() > lo)
+    };
+    // 11 vertices, both ends at one point: a loop
+    let curve = line(11);
+    let mut cons = Constraints::new();
+    for v in [0, 10] {
+        cons.set(v, Dof::X, 0.0);
+        cons.set(v, Dof::Y, 0.0);
+    }
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let eq = solver.solve(step(&State::rest(&curve), &cons)).expect("a loop");
+    assert!(eq.report.residual < 1e-8 && chords_within(&eq, 11, 0.9), "{:?}", eq.report);
+    // 10 vertices, 3 and 5 brought to (2.5, 0), 4 held on y = 0: a fold at 4
+    let curve = line(10);
+    let mut cons = Constraints::new();
+    for v in [3, 5] {
+        cons.set(v, Dof::X, 2.5);
+        cons.set(v, Dof::Y, 0.0);
+    }
+    cons.set(4, Dof::Y, 0.0);
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let eq = solver.solve(step(&State::rest(&curve), &cons)).expect("a fold");
+    assert!(eq.report.residual < 1e-8 && chords_within(&eq, 10, 0.5), "{:?} {:?}", eq.report, eq.state);
+    assert!((eq.state.point(4).x - 2.5).abs() > 0.5, "vertex 4 away from the pins: {:?}", eq.state.point(4));
+}

@@ -1,5 +1,6 @@
-//! A second thread a solver keeps for the other half of its long
-//! assemblies ([`Helper::join`]).
+//! A second thread a solver keeps for the other half of its passes over
+//! long curves ([`Helper::join`]): the assembly, the predictor's chord
+//! turns, the continuity check and the residual.
 //!
 //! A thread spawned for every assembly costs its start: measured on these
 //! 2-core virtual machines, a scoped spawn and join around 60 us of work
@@ -9,7 +10,9 @@
 //! 10,000-vertex curve that is a third of an assembly. So the helper,
 //! started at a solver's first long assembly, stays awake between jobs for
 //! [`AWAKE`] (yielding its core to any other thread that wants it), then
-//! sleeps until the next job wakes it; the solver's drop ends it.
+//! sleeps until the next job wakes it. A solver's clones share it (the
+//! editor solves on a clone every step); the last one dropped ends it. On a
+//! machine with one core there is none: both halves run on the caller.
 
 use std::panic::{AssertUnwindSafe, catch_unwind, resume_unwind};
 use std::sync::atomic::{AtomicBool, AtomicU8, Ordering};
@@ -18,10 +21,11 @@ use std::thread::{self, JoinHandle};
 use std::time::{Duration, Instant};
 
 /// How long the helper waits awake for the next job after one: longer than
-/// the gaps between a drag step's assemblies on curves long enough to use
-/// it (about 1 ms at 10,000 vertices, 10 at 100,000), short enough that an
-/// idle editor costs nothing.
-const AWAKE: Duration = Duration::from_millis(30);
+/// the gaps between a drag step's passes on curves long enough to use it
+/// (under 1 ms at 10,000 vertices, a few at 100,000), short enough that an
+/// idle editor costs next to nothing (a reviewer measured 30 ms of CPU after
+/// one job with 30 ms here).
+const AWAKE: Duration = Duration::from_millis(10);
 
 const IDLE: u8 = 0;
 const POSTED: u8 = 1;
@@ -43,27 +47,50 @@ struct Shared {
     asleep: AtomicBool,
 }
 
-/// The helper thread of one solver; none until the first [`Helper::join`].
-/// A clone starts without one (a solver's clone gets its own when it needs
-/// it).
-#[derive(Default)]
+/// The helper thread of one solver and its clones; none until the first
+/// [`Helper::join`].
+#[derive(Clone, Default)]
 pub(crate) struct Helper {
-    /// The thread and what it shares; `None` inside if it could not be started.
+    inner: Arc<Inner>,
+}
+
+#[derive(Default)]
+struct Inner {
+    /// The thread and what it shares; `None` inside if it could not be
+    /// started (or there is one core).
     running: OnceLock<Option<(Arc<Shared>, JoinHandle<()>)>>,
     /// Whether a join is under way (a second one at the same time, from
     /// another thread sharing the solver, runs its halves itself).
     busy: AtomicBool,
 }
 
-impl Clone for Helper {
-    fn clone(&self) -> Self {
-        Helper::default()
+impl std::fmt::Debug for Helper {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(if matches!(self.inner.running.get(), Some(Some(_))) { "Helper(running)" } else { "Helper(none)" })
     }
 }
 
-impl std::fmt::Debug for Helper {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(if matches!(self.running.get(), Some(Some(_))) { "Helper(running)" } else { "Helper(none)" })
+/// Waits, when dropped (returned from or unwound through), until the helper
+/// has marked the posted job done, then frees the helper for the next join:
+/// the job borrows the poster's stack.
+struct Posted<'a> {
+    shared: &'a Shared,
+    busy: &'a AtomicBool,
+}
+
+impl Drop for Posted<'_> {
+    fn drop(&mut self) {
+        let mut spins = 0u32;
+        while self.shared.state.load(Ordering::Acquire) != DONE {
+            if spins < 4096 {
+                spins += 1;
+                std::hint::spin_loop();
+            } else {
+                thread::yield_now();
+            }
+        }
+        self.shared.state.store(IDLE, Ordering::Relaxed);
+        self.busy.store(false, Ordering::Release);
     }
 }
 
@@ -75,7 +102,8 @@ impl Helper {
         let Some((shared, handle)) = self.started() else {
             return (a(), b());
         };
-        if self.busy.swap(true, Ordering::Acquire) {
+        let busy = &self.inner.busy;
+        if busy.swap(true, Ordering::Acquire) {
             return (a(), b());
         }
         let mut b = Some(b);
@@ -85,27 +113,22 @@ impl Helper {
                 out = Some(catch_unwind(AssertUnwindSafe(b)));
             }
         };
-        let ptr: *mut (dyn FnMut() + Send + '_) = &mut job;
-        // SAFETY: only the lifetime changes; the wait below keeps `job`
-        // alive until the helper is done with it (see `Job`).
-        let ptr: *mut (dyn FnMut() + Send + 'static) = unsafe { std::mem::transmute(ptr) };
-        *shared.job.lock().unwrap_or_else(|e| e.into_inner()) = Some(Job(ptr));
-        shared.state.store(POSTED, Ordering::SeqCst);
-        if shared.asleep.load(Ordering::SeqCst) {
-            handle.thread().unpark();
-        }
-        let here = catch_unwind(AssertUnwindSafe(a));
-        let mut spins = 0u32;
-        while shared.state.load(Ordering::Acquire) != DONE {
-            if spins < 4096 {
-                spins += 1;
-                std::hint::spin_loop();
-            } else {
-                thread::yield_now();
+        let here = {
+            let ptr: *mut (dyn FnMut() + Send + '_) = &mut job;
+            // SAFETY: only the lifetime changes; `posted`, dropped before
+            // `job` whether `a` returns or unwinds, waits until the helper
+            // is done with it (see `Job`).
+            let ptr: *mut (dyn FnMut() + Send + 'static) = unsafe { std::mem::transmute(ptr) };
+            *shared.job.lock().unwrap_or_else(|e| e.into_inner()) = Some(Job(ptr));
+            let posted = Posted { shared, busy };
+            shared.state.store(POSTED, Ordering::SeqCst);
+            if shared.asleep.load(Ordering::SeqCst) {
+                handle.thread().unpark();
             }
-        }
-        shared.state.store(IDLE, Ordering::Relaxed);
-        self.busy.store(false, Ordering::Release);
+            let here = catch_unwind(AssertUnwindSafe(a));
+            drop(posted);
+            here
+        };
         drop(job);
         let there = out.unwrap_or_else(|| Err(Box::new("the helper thread did not run its job")));
         match (here, there) {
@@ -117,11 +140,16 @@ impl Helper {
     /// The running helper, started if there is none yet (`None` if the
     /// system refuses a thread).
     fn started(&self) -> Option<&(Arc<Shared>, JoinHandle<()>)> {
-        self.running
+        self.inner
+            .running
             .get_or_init(|| {
+                // (on one core the caller would spin while the helper waits for it)
+                if thread::available_parallelism().map_or(1, |n| n.get()) < 2 {
+                    return None;
+                }
                 let shared = Arc::new(Shared { state: AtomicU8::new(IDLE), job: Mutex::new(None), asleep: AtomicBool::new(false) });
                 let theirs = Arc::clone(&shared);
-                let handle = thread::Builder::new().name("flexcurve-assembly".into()).spawn(move || serve(&theirs)).ok()?;
+                let handle = thread::Builder::new().name("flexcurve-solve".into()).spawn(move || serve(&theirs)).ok()?;
                 Some((shared, handle))
             })
             .as_ref()
@@ -141,7 +169,7 @@ impl Helper {
     }
 }
 
-impl Drop for Helper {
+impl Drop for Inner {
     fn drop(&mut self) {
         if let Some(Some((shared, handle))) = self.running.take() {
             shared.state.store(EXIT, Ordering::SeqCst);
@@ -216,6 +244,11 @@ mod tests {
         std::thread::sleep(super::AWAKE * 3);
         assert_eq!(helper.join(|| 3, || 4), (3, 4));
         let clone = helper.clone();
-        assert!(format!("{clone:?}").contains("none"));
+        if std::thread::available_parallelism().map_or(1, |n| n.get()) >= 2 {
+            assert!(format!("{clone:?}").contains("running"), "a clone shares the thread");
+        }
+        assert_eq!(clone.join(|| 5, || 6), (5, 6));
+        drop(helper);
+        assert_eq!(clone.join(|| 7, || 8), (7, 8), "the clone keeps it after the original goes");
     }
 }

@@ -160,6 +160,10 @@ pub enum SolveError {
     /// the way (`reached`, from 0 to 1): past that no equilibrium was found
     /// (a load too large for anything to hold, say).
     Unreached { what: &'static str, reached: f64, iterations: usize },
+    /// The solve came to rest only where a segment had shrunk to (nearly)
+    /// nothing, `from` to `to` (see [`COLLAPSED_CHORD`]): no equilibrium of
+    /// the rod, whose frame there is undefined.
+    Collapsed { from: usize, to: usize, iterations: usize },
 }
 
 impl fmt::Display for SolveError {
@@ -176,6 +180,11 @@ impl fmt::Display for SolveError {
                 100.0 * reached
             ),
             SolveError::Singular { vertex } => write!(f, "singular tangent at vertex {vertex}"),
+            SolveError::Collapsed { from, to, iterations } => write!(
+                f,
+                "the segment from vertex {from} to {to} collapsed to a point: no equilibrium found ({iterations} iterations; \
+                 more vertices let a short curve bend that far)"
+            ),
             SolveError::Cancelled => write!(f, "solve cancelled"),
             SolveError::Unbalanced { motion } => {
                 let fix = if *motion == "rotation" { "hold a rotation, or a second vertex" } else { "hold a vertex, or its x or y that way" };
@@ -284,7 +293,7 @@ pub struct Solver {
     /// tangent indefinite though the predictor's own was not: the sub-step
     /// passed a bifurcation (see [`Solver::substep`]).
     split_past_bifurcation: bool,
-    /// The thread that assembles the second half of long curves.
+    /// The thread that takes the second half of long curves' passes.
     helper: helper::Helper,
 }
 
@@ -1011,6 +1020,17 @@ impl Solver {
             self.newton_within(q, &fixed, f1, &mut report, 4 * self.options.max_iterations)?;
         }
 
+        // A state where a segment has collapsed is no equilibrium, whatever
+        // its residual: its element's frame is undefined there, and the
+        // round-off floors, which grow as the chord's inverse square, accept
+        // anything (a newcomer's 3-vertex rod with both ends pinned at one
+        // point ended "converged" on a point, residual 5; 4 vertices, 3e26).
+        // (Checked on the end only: a path may pass through one and snap
+        // out of it, as a rod whose ends are brought together with its
+        // middle held on their line does, folding.)
+        if let Some((from, to)) = self.collapsed_segment(q) {
+            return Err(SolveError::Collapsed { from, to, iterations: report.iterations });
+        }
         // Final residual over every dof the user left free.
         let energy = self.assemble_cached(q);
         let (max_abs, potential) = match &self.residual_memo {
@@ -1048,6 +1068,17 @@ impl Solver {
         std::mem::swap(q, &mut kept_u);
         self.last = Some((kept_state, kept_u));
         Ok(Equilibrium { state, report })
+    }
+
+    /// The first element whose chord in the displacements `u` is shorter
+    /// than [`COLLAPSED_CHORD`] of its rest length, as its two vertices.
+    fn collapsed_segment(&self, u: &[f64]) -> Option<(usize, usize)> {
+        let short = |&(&(a, b), q0): &(&(usize, usize), &[f64; 6])| {
+            let (cx, cy) = (q0[3] + (u[3 * b] - u[3 * a]), q0[4] + (u[3 * b + 1] - u[3 * a + 1]));
+            // (squared lengths; a NaN chord is no collapse: the residual says NaN)
+            cx * cx + cy * cy < COLLAPSED_CHORD * COLLAPSED_CHORD * (q0[3] * q0[3] + q0[4] * q0[4])
+        };
+        self.pairs.iter().zip(&self.rest_local).find(short).map(|(&p, _)| p)
     }
 
     /// Holds one extra dof per rigid motion the constraints leave free.
@@ -1574,7 +1605,17 @@ impl Solver {
         // the verdict near its threshold is the same too.)
         let pi2 = std::f64::consts::PI * std::f64::consts::PI;
         // (the elements of `range`; on two threads where the curve is long)
-        let within = |mut range: std::ops::Range<usize>| range.all(|e| self.turns_within(e, a, b, pi2));
+        // (a jump found in one half ends the other's search too)
+        let jumped = std::sync::atomic::AtomicBool::new(false);
+        let within = |mut range: std::ops::Range<usize>| {
+            range.all(|e| {
+                let ok = !jumped.load(std::sync::atomic::Ordering::Relaxed) && self.turns_within(e, a, b, pi2);
+                if !ok {
+                    jumped.store(true, std::sync::atomic::Ordering::Relaxed);
+                }
+                ok
+            })
+        };
         match self.helper.halves(self.elements.len(), PARALLEL_ELEMENTS, within) {
             (first, Some(second)) => first && second,
             (all, None) => all,
@@ -2210,7 +2251,7 @@ fn residual_pass(helper: &helper::Helper, r: &mut [f64], fixed: &[bool], grad: &
             let (r1, r2) = r.split_at_mut(mid);
             let (first, second) = helper.join(
                 || unloaded_pass(r1, &fixed[..mid], &grad[..mid], &gabs[..mid], tol),
-                || unloaded_pass(r2, &fixed[mid..], &grad[mid..len], &gabs[mid..len], tol),
+                || unloaded_pass(r2, &fixed[mid..len], &grad[mid..len], &gabs[mid..len], tol),
             );
             [first, second]
         } else {
@@ -2350,6 +2391,12 @@ fn smallest_substep(slender: f64) -> f64 {
 /// Sub-steps one stage of a prescribed motion splits at saddles at most
 /// (from the largest sub-step down to [`SPLIT_SADDLES_ABOVE`] takes 14).
 const MAX_SADDLE_SPLITS: usize = 64;
+
+/// A chord shorter than this fraction of its rest length is a collapsed
+/// segment, and a solve that ends with one fails (see [`Solver::solve`]):
+/// a strain of -0.9999, which no rod takes, while the round-off floors
+/// there are at most 1e8 times their rest size.
+const COLLAPSED_CHORD: f64 = 1e-4;
 
 /// Curves with at least this many open elements are assembled on two threads.
 const PARALLEL_ELEMENTS: usize = 4096;
