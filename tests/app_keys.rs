@@ -656,6 +656,32 @@ fn esc_typed_just_before_a_key_still_counts_as_both() {
     assert_eq!(d.message(), None, "the error is cleared");
 }
 
+/// On the command line, at the quit question and in the help, an Alt key
+/// is Esc then the key as well (a newcomer over SSH: `:3` Alt-g typed a g
+/// into the line; at the question Alt-? did nothing); a key the question
+/// does not take is an error (`play --strict` counts it), the question
+/// staying.
+#[test]
+fn esc_typed_just_before_a_key_leaves_the_line_the_question_and_the_help() {
+    let alt = |c| code(KeyCode::Char(c), KeyModifiers::ALT);
+    let mut a = default_app();
+    drive(&mut a, keys(":3"));
+    drive(&mut a, vec![alt('g')]);
+    assert_eq!(a.mode(), &Mode::Normal, "the line dropped, not run");
+    assert_eq!(a.selected(), 0, "g selected the first vertex");
+    drive(&mut a, keys("kq"));
+    assert_eq!(a.mode(), &Mode::ConfirmQuit);
+    drive(&mut a, keys("j"));
+    assert_eq!(a.mode(), &Mode::ConfirmQuit, "the question stays");
+    assert!(a.message().is_some_and(|m| m.error && m.text.contains("does not answer")), "{:?}", a.message());
+    drive(&mut a, vec![alt('?')]);
+    assert!(matches!(a.mode(), Mode::Help { .. }), "Esc stayed, ? opened the help: {:?}", a.mode());
+    drive(&mut a, vec![alt('G')]);
+    assert_eq!(a.mode(), &Mode::Normal, "the help closed");
+    assert_eq!(a.selected(), 39, "G selected the last vertex");
+    assert!(!a.should_quit());
+}
+
 /// C-c with no solve to cancel (or another key that quits elsewhere) says
 /// which key quits here; other keys with no command point to the help.
 #[test]

@@ -75,6 +75,21 @@ impl Keymap {
     /// an unbound Alt+key in normal mode is Esc then the key, since that is
     /// what a terminal sends for Esc typed quickly before a key.
     pub fn map_event_all(&mut self, mode: &Mode, event: &Event) -> Vec<(Action, Option<usize>)> {
+        // On the command line, at the quit question and in the help, an Alt
+        // key is Esc then the key too (what a terminal sends for both typed
+        // quickly over SSH): what Esc does there, which leaves for the
+        // normal mode, then the key as that reads it. (`:3` Alt-h typed an
+        // h into the line; at the question, Alt-? was dropped.)
+        if let Event::Key(k) = event
+            && k.modifiers.contains(KeyModifiers::ALT)
+            && *mode != Mode::Normal
+        {
+            let mut out: Vec<_> = self.map_event(mode, &Event::Key(KeyEvent::new(KeyCode::Esc, KeyModifiers::NONE))).into_iter().collect();
+            let mut plain = *k;
+            plain.modifiers -= KeyModifiers::ALT;
+            out.extend(self.map_event_all(&Mode::Normal, &Event::Key(plain)));
+            return out;
+        }
         if let (Mode::Normal, Event::Key(k)) = (mode, event) {
             let key = Key::new(k.code, k.modifiers);
             if key.mods.contains(KeyModifiers::ALT) && self.lookup(key).is_none() {

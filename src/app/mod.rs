@@ -375,6 +375,14 @@ impl App {
                 let hint = if quits { "q quits, ? lists the keys" } else { "? lists them" };
                 self.fail(format!("{name}: no command on this key ({hint})"));
             }
+        } else if actions.is_empty() && self.mode == Mode::ConfirmQuit {
+            // (the question stays; a key it does not take is said, so that
+            // `play --strict` counts a script's keys lost to it)
+            if let Event::Key(k) = event
+                && let Some(name) = unbound_key_name(k)
+            {
+                self.fail(format!("{name} does not answer the question: y saves and quits, n quits, Esc stays"));
+            }
         }
         for (action, count) in actions {
             update::update(self, action, count);
