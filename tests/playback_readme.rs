@@ -91,6 +91,10 @@ fn the_example_script_plays() {
     let out = playback::run(app::default_scene(), text, (80, 24)).unwrap_or_else(|e| panic!("{e}\n{text}"));
     let names: Vec<&str> = out.frames.iter().map(|(n, _)| n.as_str()).collect();
     assert_eq!(names, ["start", "pinned", "help"]);
+    // (without an error: its press used to miss every vertex, and its drag did nothing)
+    assert!(out.errors.is_empty(), "{:?}", out.errors);
+    let dragged = out.final_scene.constraints.iter().any(|c| c.vertex == 20 && (c.position.is_some() || c.x.is_some()));
+    assert!(dragged, "vertex 20 dragged to a prescribed position: {:?}", out.final_scene.constraints);
     assert!(out.frames[2].1.contains("help"), "{}", out.frames[2].1);
 }
 
