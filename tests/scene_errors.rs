@@ -286,9 +286,12 @@ fn contradictory_constraints() {
             "contradictory",
             "x of vertex 3",
             "3 and at 2.5",
+            "(drop one of the two)",
         ],
         "{ \"vertex\": 3, \"x\"",
     );
+    // (no `fix` in sight: no word of it, found by a newcomer)
+    assert!(!read_err(&text).to_string().contains("`fix`"), "{}", read_err(&text));
     // fix holds at the rest position 0, the prescribed theta says 0.5.
     let text =
         scene("  \"constraints\": [ { \"vertex\": 0, \"fix\": [\"theta\"], \"theta\": 0.5 } ]");

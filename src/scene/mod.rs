@@ -806,13 +806,16 @@ impl Scene {
                     ),
                 ));
             }
+            // (whether a `fix` on this vertex, here or in an earlier entry, may be one of the two)
+            let fixes = self.constraints[..=i].iter().any(|e| e.vertex == c.vertex && e.fix.as_ref().is_some_and(|f| !f.is_empty()));
             for (dof, value) in prescribed {
                 constraints.insert(c.vertex, dof, value).map_err(|e| {
                     let hint = match e {
-                        ModelError::Contradictory { .. } => {
+                        ModelError::Contradictory { .. } if fixes => {
                             " (`fix` holds a dof where the starting state has it; a prescribed value must agree, \
                              or drop one of the two)"
                         }
+                        ModelError::Contradictory { .. } => " (drop one of the two)",
                         _ => "",
                     };
                     SceneError::at(cp.clone(), format!("{e}{hint}"))
