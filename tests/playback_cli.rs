@@ -83,6 +83,12 @@ fn snapshots_are_written_to_a_directory() {
     let out = bin().args(["play", SCENE]).arg(&clash).arg("--snapshots").arg(clash.parent().unwrap()).args(["--out", "-"]).output().unwrap();
     assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("--snapshots would write"), "{}", String::from_utf8_lossy(&out.stderr));
     assert_eq!(std::fs::read_to_string(&clash).unwrap(), "@snapshot start\n5k\n");
+    // a file where the directory should be: said so (it said only "File exists")
+    let file = tmp("snaps-file.json");
+    std::fs::write(&file, "{}").unwrap();
+    let out = bin().args(["play", SCENE]).arg(&keys).arg("--snapshots").arg(&file).args(["--out", "-"]).output().unwrap();
+    assert!(!out.status.success() && String::from_utf8_lossy(&out.stderr).contains("not a directory"), "{}", String::from_utf8_lossy(&out.stderr));
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "{}");
     let none = tmp("none.keys");
     std::fs::write(&none, "5k\n").unwrap();
     let out = ok(bin().args(["play", SCENE]).arg(&none).arg("--snapshots").arg(tmp("empty")).args(["--out", "-"]).output().unwrap());

@@ -260,6 +260,9 @@ pub fn run(args: &Args) -> CliResult {
                 return Err(fail(format!("--snapshots would write {} over {}: take another directory", f.display(), o.display())));
             }
         }
+        if dir.exists() && !dir.is_dir() {
+            return Err(fail(format!("--snapshots {}: not a directory (it names one, made if missing, for a NAME.txt per @snapshot)", dir.display())));
+        }
         std::fs::create_dir_all(dir).map_err(|e| fail(format!("--snapshots {}: {e}", dir.display())))?;
         for (f, (_, screen)) in files.iter().zip(&out.frames) {
             crate::scene::write_atomic(f, screen.as_bytes())?;
