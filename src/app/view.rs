@@ -497,12 +497,22 @@ impl App {
         self.help_max_scroll.set(max_scroll);
         self.help_width.set(text_width);
         let scroll = scroll.min(max_scroll);
-        let titles = if max_scroll > 0 {
-            [" help: j/k scroll; ?, q, Esc or Enter close ".to_string(), " help: j/k scroll; ?, q or Esc close ".to_string(), " help: j/k scroll, q close ".to_string(), " help: j/k, q ".to_string(), " help ".to_string()]
+        let titles: [&str; 7] = if max_scroll > 0 {
+            [
+                " help: j/k scroll, Space/PgDn/PgUp a page, g/G the ends; ?, q, Esc or Enter close ",
+                " help: j/k scroll, Space a page; ?, q, Esc or Enter close ",
+                " help: j/k scroll; ?, q, Esc or Enter close ",
+                " help: j/k scroll; ?, q or Esc close ",
+                " help: j/k scroll, q close ",
+                " help: j/k, q ",
+                " help ",
+            ]
         } else {
-            [" help: ?, q, Esc or Enter close ".to_string(), " help: ?, q or Esc close ".to_string(), " help: q close ".to_string(), " help: q ".to_string(), " help ".to_string()]
+            // (as many as above)
+            let all = " help: ?, q, Esc or Enter close ";
+            [all, all, all, " help: ?, q or Esc close ", " help: q close ", " help: q ", " help "]
         };
-        let title = fit(usize::from(width.saturating_sub(2)), titles);
+        let title = fit(usize::from(width.saturating_sub(2)), titles.map(String::from));
         Clear.render(box_area, buf);
         let text: Vec<Line> = lines.into_iter().skip(scroll as usize).map(Line::from).collect();
         Paragraph::new(text).block(Block::bordered().title(title)).render(box_area, buf);
