@@ -396,6 +396,17 @@ fn a_constraint_that_prescribes_nothing() {
     );
 }
 
+/// A required top-level field misspelt (`"Curve"`) is named with the
+/// field it resembles, where serde_json says only that `curve` is missing
+/// (found by a newcomer: `"constraint"` had a did-you-mean, `"Curve"` none).
+#[test]
+fn a_missing_field_names_the_misspelt_key_beside_it() {
+    let e = read_err("{\"version\": 1, \"Curve\": {\"points\": [[0, 0], [1, 0]]}}").to_string();
+    assert!(e.contains("missing field `curve` (the scene has `Curve`: did you mean `curve`?)"), "{e}");
+    let e = read_err("{\"version\": 1, \"shape\": {\"points\": [[0, 0], [1, 0]]}}").to_string();
+    assert!(e.contains("missing field `curve`") && !e.contains("did you mean"), "nothing near: {e}");
+}
+
 /// A dof named twice in `fix` (a typo for `["x", "y"]`, most likely) is
 /// refused at the second, where it was accepted without a word.
 #[test]

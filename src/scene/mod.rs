@@ -518,6 +518,13 @@ fn syntax_error(e: serde_json::Error, text: &str) -> SceneError {
         message.push_str(": vertex indices and counts are whole numbers");
     } else if message.contains("invalid value: integer") && message.contains("usize") {
         message.push_str(": vertex indices and counts cannot be negative");
+    } else if let Some(field) = message.strip_prefix("missing field `").and_then(|m| m.strip_suffix('`')) {
+        // (a top-level field misspelt, `"Curve"`: the scene keeps it, unread,
+        // and serde_json says only that `curve` is missing)
+        let top: Option<serde_json::Map<String, Value>> = serde_json::from_str(text).ok();
+        if let Some(key) = top.iter().flat_map(|m| m.keys()).find(|k| k.as_str() != field && resembles(k, field)) {
+            message.push_str(&format!(" (the scene has `{key}`: did you mean `{field}`?)"));
+        }
     } else if message == "trailing characters" && before.trim_end().ends_with(',') {
         // (serde_json's word for a third number in a fixed pair)
         message = "a third number: a point, position or force is a pair, [x, y]".into();
@@ -636,17 +643,7 @@ impl Scene {
         self.extra
             .keys()
             .filter_map(|k| {
-                let lower = k.to_lowercase();
-                // The same name in another case, singular or plural, or two
-                // letters swapped; one edit more for the long names (an edit
-                // from a short one reaches words a tool may use: `mode`,
-                // `stats`, `repo`).
-                let near = |f: &str| {
-                    let swapped = lower.len() == f.len() && strsim::damerau_levenshtein(&lower, f) == 1 && strsim::levenshtein(&lower, f) == 2;
-                    let plural = lower.strip_suffix('s') == Some(f) || f.strip_suffix('s') == Some(lower.as_str());
-                    lower == f || swapped || plural || (f.len() >= 7 && strsim::damerau_levenshtein(&lower, f) <= 1)
-                };
-                FIELDS.into_iter().find(|f| near(f)).map(|f| (k.clone(), f))
+                FIELDS.into_iter().find(|f| resembles(k, f)).map(|f| (k.clone(), f))
             })
             .collect()
     }
@@ -1094,4 +1091,15 @@ fn resolve_links(path: &Path) -> std::io::Result<std::path::PathBuf> {
         }
     }
     Err(std::io::Error::other("too many levels of symbolic links"))
+}
+
+/// Whether the top-level key `key` looks like a misspelling of the field
+/// `field`: the same name in another case, singular or plural, or two
+/// letters swapped; one edit more for the long names (an edit from a short
+/// one reaches words a tool may use: `mode`, `stats`, `repo`).
+fn resembles(key: &str, field: &str) -> bool {
+    let lower = key.to_lowercase();
+    let swapped = lower.len() == field.len() && strsim::damerau_levenshtein(&lower, field) == 1 && strsim::levenshtein(&lower, field) == 2;
+    let plural = lower.strip_suffix('s') == Some(field) || field.strip_suffix('s') == Some(lower.as_str());
+    lower == field || swapped || plural || (field.len() >= 7 && strsim::damerau_levenshtein(&lower, field) <= 1)
 }
