@@ -277,6 +277,25 @@ fn a_misspelt_top_level_field_is_warned_of() {
     }
 }
 
+/// Angles that look like degrees (an arc's `end` of 90, a shape turned by
+/// 45, a prescribed rotation of 45) are warned of, naming the field, the
+/// solve going on (found by a newcomer: a quarter arc of 10 vertices came
+/// out 14 turns long without a word); a turn or two are real and not.
+#[test]
+fn angles_that_look_like_degrees_are_warned_of() {
+    let text = r#"{ "version": 1, "curve": { "shape": "arc", "vertices": 10, "radius": 5, "end": 90 },
+        "constraints": [ { "vertex": 0, "theta": 45 }, { "vertex": 9, "theta": 12.5 } ] }"#;
+    let (ok, _, err) = solve("degrees.json", text.as_bytes());
+    assert!(ok, "{err}");
+    assert!(err.contains("curve: the arc sweeps 14.3 turns") && err.contains("angles are in radians"), "{err}");
+    assert!(err.contains("constraints[0].theta 45 is 7.2 turns"), "{err}");
+    assert!(!err.contains("constraints[1]"), "two turns are real: {err}");
+    let lib = |text: &str| Scene::parse(text).unwrap().angle_slips();
+    assert_eq!(lib(r#"{ "version": 1, "curve": { "shape": "arc", "vertices": 10, "radius": 5, "start": -3, "end": 3 } }"#), Vec::<String>::new());
+    let turned = lib(r#"{ "version": 1, "curve": { "shape": "star", "tips": 5, "outer": 2, "inner": 1, "vertices": 10, "rotation": 45 } }"#);
+    assert!(turned.len() == 1 && turned[0].starts_with("curve.rotation 45"), "{turned:?}");
+}
+
 /// A load on held dofs only (a force where the position is prescribed, a
 /// moment where the rotation is) bends nothing: the solve says so on
 /// standard error, naming the load; a load with a free part is not named.

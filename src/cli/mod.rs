@@ -70,11 +70,12 @@ pub fn open_scene_quietly(path: &std::path::Path) -> Result<(crate::scene::Scene
 
 /// What to say of an opened scene that is valid but likely not what was
 /// meant: each top-level field that looks like a misspelt one
-/// ([`crate::scene::Scene::near_misses`]: kept, not read), then each load
+/// ([`crate::scene::Scene::near_misses`]: kept, not read), angles that
+/// look like degrees ([`crate::scene::Scene::angle_slips`]), then each load
 /// that acts on held dofs only ([`crate::model::Problem::loads_on_held_dofs`]).
 pub fn scene_warnings(scene: &crate::scene::Scene, loaded: &crate::scene::Loaded) -> Vec<String> {
     let misspelt = scene.near_misses().into_iter().map(|(key, field)| format!("`{key}` is not a field flexcurve reads (kept as it is, unused): did you mean `{field}`?"));
     let loads = &loaded.problem.loads;
     let idle = loaded.problem.loads_on_held_dofs().into_iter().map(|i| format!("loads[{i}] acts on vertex {} where the constraints hold it: the support takes it, it bends nothing", loads[i].vertex));
-    misspelt.chain(idle).collect()
+    misspelt.chain(scene.angle_slips()).chain(idle).collect()
 }

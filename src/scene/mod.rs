@@ -648,6 +648,35 @@ impl Scene {
             .collect()
     }
 
+    /// Angles that look like degrees where radians are read: an arc that
+    /// sweeps more than a turn, a shape turned by more than one, a
+    /// prescribed rotation of more than two turns (loops and twists of a
+    /// turn or two are real; `"end": 90` for a quarter arc made a 10-vertex
+    /// arc of 14 turns without a word). Each as a message naming the field.
+    pub fn angle_slips(&self) -> Vec<String> {
+        let turns = |a: f64| a.abs() / std::f64::consts::TAU;
+        let radians = "angles are in radians (90 degrees is 1.5708)";
+        let mut out = Vec::new();
+        let c = &self.curve;
+        if c.shape == Some(ShapeKind::Arc)
+            && let Some(end) = c.end
+        {
+            let start = c.start.unwrap_or(0.0);
+            if turns(end - start) > 1.0 {
+                out.push(format!("curve: the arc sweeps {:.1} turns (start {start}, end {end}): {radians}", turns(end - start)));
+            }
+        }
+        if let Some(r) = c.rotation.filter(|&r| turns(r) > 1.0) {
+            out.push(format!("curve.rotation {r} is {:.1} turns: {radians}", turns(r)));
+        }
+        for (i, t) in self.constraints.iter().enumerate().filter_map(|(i, c)| c.theta.map(|t| (i, t))) {
+            if turns(t) > 2.0 {
+                out.push(format!("constraints[{i}].theta {t} is {:.1} turns: {radians}", turns(t)));
+            }
+        }
+        out
+    }
+
     /// Pretty, compact JSON (see [`format`]), fields in a fixed order, ending
     /// with a newline. The same scene always gives the same bytes.
     pub fn to_json(&self) -> String {
