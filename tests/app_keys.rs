@@ -680,6 +680,19 @@ fn esc_typed_just_before_a_key_leaves_the_line_the_question_and_the_help() {
     assert_eq!(a.mode(), &Mode::Normal, "the help closed");
     assert_eq!(a.selected(), 39, "G selected the last vertex");
     assert!(!a.should_quit());
+    // Alt with an arrow is no Esc (a terminal sends it as its own sequence):
+    // on the command line it moves the cursor, nothing else (a reviewer's
+    // Alt-Left dropped the line and moved the vertex)
+    let before = a.state().clone();
+    drive(&mut a, keys(":w a b"));
+    drive(&mut a, vec![code(KeyCode::Left, KeyModifiers::ALT)]);
+    assert!(matches!(a.mode(), Mode::CommandLine(l) if l.split() == ("w a ", "b")), "{:?}", a.mode());
+    assert_eq!(a.state(), &before);
+    // a line left with Esc comes back with Up, as in vim
+    drive(&mut a, vec![code(KeyCode::Esc, KeyModifiers::NONE)]);
+    drive(&mut a, keys(":"));
+    drive(&mut a, vec![code(KeyCode::Up, KeyModifiers::NONE)]);
+    assert!(matches!(a.mode(), Mode::CommandLine(l) if l.text() == "w a b"), "{:?}", a.mode());
 }
 
 /// C-c with no solve to cancel (or another key that quits elsewhere) says

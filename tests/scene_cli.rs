@@ -292,6 +292,12 @@ fn angles_that_look_like_degrees_are_warned_of() {
     assert!(!err.contains("constraints[1]"), "two turns are real: {err}");
     let lib = |text: &str| Scene::parse(text).unwrap().angle_slips();
     assert_eq!(lib(r#"{ "version": 1, "curve": { "shape": "arc", "vertices": 10, "radius": 5, "start": -3, "end": 3 } }"#), Vec::<String>::new());
+    // (a reviewer's) a full circle in rounded numbers, and a saved result's
+    // twist past two turns (the editor rolls the paper's figure 3 so far)
+    assert_eq!(lib(r#"{ "version": 1, "curve": { "shape": "arc", "vertices": 10, "radius": 5, "end": 6.2832 } }"#), Vec::<String>::new());
+    let saved = r#"{ "version": 1, "curve": { "points": [[0, 0], [1, 0]] }, "constraints": [ { "vertex": 1, "theta": 14.6 } ],
+        "state": { "points": [[0, 0], [1, 0]], "theta": [0, 14.6] } }"#;
+    assert_eq!(lib(saved), Vec::<String>::new());
     let turned = lib(r#"{ "version": 1, "curve": { "shape": "star", "tips": 5, "outer": 2, "inner": 1, "vertices": 10, "rotation": 45 } }"#);
     assert!(turned.len() == 1 && turned[0].starts_with("curve.rotation 45"), "{turned:?}");
 }

@@ -290,8 +290,12 @@ fn contradictory_constraints() {
         ],
         "{ \"vertex\": 3, \"x\"",
     );
-    // (no `fix` in sight: no word of it, found by a newcomer)
+    // (no `fix` in sight: no word of it, found by a newcomer; nor a fix of
+    // another dof, a reviewer's)
     assert!(!read_err(&text).to_string().contains("`fix`"), "{}", read_err(&text));
+    let other = scene("  \"constraints\": [ { \"vertex\": 3, \"fix\": [\"theta\"], \"position\": [3, 1] }, { \"vertex\": 3, \"x\": 2.5 } ]");
+    let e = read_err(&other).to_string();
+    assert!(e.contains("(drop one of the two)") && !e.contains("`fix`"), "{e}");
     // fix holds at the rest position 0, the prescribed theta says 0.5.
     let text =
         scene("  \"constraints\": [ { \"vertex\": 0, \"fix\": [\"theta\"], \"theta\": 0.5 } ]");
@@ -405,6 +409,9 @@ fn a_missing_field_names_the_misspelt_key_beside_it() {
     assert!(e.contains("missing field `curve` (the scene has `Curve`: did you mean `curve`?)"), "{e}");
     let e = read_err("{\"version\": 1, \"shape\": {\"points\": [[0, 0], [1, 0]]}}").to_string();
     assert!(e.contains("missing field `curve`") && !e.contains("did you mean"), "nothing near: {e}");
+    // (a reviewer's) a field missing inside is not a top-level one
+    let e = read_err(&scene("  \"Vertex\": 3, \"loads\": [ { \"force\": [0, 1] } ]")).to_string();
+    assert!(e.contains("missing field `vertex`") && !e.contains("did you mean"), "{e}");
 }
 
 /// A dof named twice in `fix` (a typo for `["x", "y"]`, most likely) is

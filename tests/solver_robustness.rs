@@ -1463,4 +1463,28 @@ fn a_rod_squeezed_onto_a_point_is_a_collapse_not_an_equilibrium() {
     let eq = solver.solve(step(&State::rest(&curve), &cons)).expect("a fold");
     assert!(eq.report.residual < 1e-8 && chords_within(&eq, 10, 0.5), "{:?} {:?}", eq.report, eq.state);
     assert!((eq.state.point(4).x - 2.5).abs() > 0.5, "vertex 4 away from the pins: {:?}", eq.state.point(4));
+    // (a reviewer's) the linear model, which has no frame to lose, solves
+    // the 11-vertex rod's ends at one point; and a segment held straight
+    // under an axial load of 0.99995 EA, its chord 5e-5 in equilibrium
+    // (residual at round-off), stands
+    let curve = line(11);
+    let mut cons = Constraints::new();
+    for v in [0, 10] {
+        cons.set(v, Dof::X, 0.0);
+        cons.set(v, Dof::Y, 0.0);
+    }
+    let mut linear = Solver::new(&curve, &Material::default(), ModelKind::Linear).unwrap();
+    let eq = linear.solve(step(&State::rest(&curve), &cons)).expect("linear: no collapse");
+    assert!(eq.report.residual < 1e-8, "{:?}", eq.report);
+    let curve = line(2);
+    let mut cons = Constraints::new();
+    clamp(&mut cons, &curve, 0);
+    cons.set(1, Dof::Y, 0.0);
+    cons.set(1, Dof::Theta, 0.0);
+    let ea = Material::default().e * Material::default().a;
+    let loads = [Load { vertex: 1, force: Vector::new(-0.99995 * ea, 0.0), moment: 0.0 }];
+    let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
+    let eq = solver.solve(Step { from: &State::rest(&curve), from_loads: &[], constraints: &cons, loads: &loads }).expect("a short chord in equilibrium");
+    let chord = (eq.state.point(1) - eq.state.point(0)).norm();
+    assert!(chord < 1e-4 && eq.report.residual < 1e-10, "chord {chord}, {:?}", eq.report);
 }

@@ -76,13 +76,19 @@ impl Keymap {
     /// what a terminal sends for Esc typed quickly before a key.
     pub fn map_event_all(&mut self, mode: &Mode, event: &Event) -> Vec<(Action, Option<usize>)> {
         // On the command line, at the quit question and in the help, an Alt
-        // key is Esc then the key too (what a terminal sends for both typed
-        // quickly over SSH): what Esc does there, which leaves for the
-        // normal mode, then the key as that reads it. (`:3` Alt-h typed an
-        // h into the line; at the question, Alt-? was dropped.)
+        // key that a terminal sends as Esc and one byte (a character,
+        // Backspace, Enter, Tab: what it sends for Esc typed quickly before
+        // that key) is Esc then the key too: what Esc does there, which
+        // leaves for the normal mode, then the key as that reads it. (`:3`
+        // Alt-h typed an h into the line; at the question, Alt-? was
+        // dropped.) Alt with an arrow or another key sent as its own
+        // sequence is no Esc: it is read as the key (a reviewer's Alt-Left
+        // on the command line dropped the line and moved the vertex).
+        let esc_byte = |c: KeyCode| matches!(c, KeyCode::Char(_) | KeyCode::Backspace | KeyCode::Enter | KeyCode::Tab);
         if let Event::Key(k) = event
             && k.modifiers.contains(KeyModifiers::ALT)
             && *mode != Mode::Normal
+            && esc_byte(k.code)
         {
             let mut out: Vec<_> = self.map_event(mode, &Event::Key(KeyEvent::new(KeyCode::Esc, KeyModifiers::NONE))).into_iter().collect();
             let mut plain = *k;

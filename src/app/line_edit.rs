@@ -151,12 +151,14 @@ impl LineEdit {
     }
 }
 
-/// Adds a line run to `history`: not an empty one, nor one equal to the
-/// latest; the oldest dropped past [`MAX_HISTORY`].
+/// Adds a line run (or left with Esc) to `history` as its newest: not an
+/// empty one; an equal earlier one moves there (as in vim: Up never shows
+/// one line twice); the oldest dropped past [`MAX_HISTORY`].
 pub fn remember(history: &mut Vec<String>, line: &str) {
-    if line.is_empty() || history.last().is_some_and(|l| l == line) {
+    if line.is_empty() {
         return;
     }
+    history.retain(|l| l != line);
     history.push(line.to_string());
     if history.len() > MAX_HISTORY {
         history.remove(0);
@@ -264,12 +266,14 @@ mod tests {
     }
 
     #[test]
-    fn the_history_skips_repeats_and_empty_lines_and_keeps_the_latest() {
+    fn the_history_keeps_each_line_once_no_empty_ones_and_the_latest() {
         let mut h = Vec::new();
         for line in ["w", "w", "", "q"] {
             remember(&mut h, line);
         }
         assert_eq!(h, ["w", "q"]);
+        remember(&mut h, "w");
+        assert_eq!(h, ["q", "w"], "a repeat moves to the newest");
         for i in 0..2 * MAX_HISTORY {
             remember(&mut h, &i.to_string());
         }

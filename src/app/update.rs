@@ -174,6 +174,10 @@ pub fn update(app: &mut App, action: Action, count: Option<usize>) {
             }
         }
         Action::Cancel => {
+            // (a line left with Esc is recalled with Up, as in vim)
+            if let Mode::CommandLine(line) = &app.mode {
+                line_edit::remember(&mut app.history, line.text().trim());
+            }
             app.mode = Mode::Normal;
             app.keys.count = None;
         }

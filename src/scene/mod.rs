@@ -518,9 +518,9 @@ fn syntax_error(e: serde_json::Error, text: &str) -> SceneError {
         message.push_str(": vertex indices and counts are whole numbers");
     } else if message.contains("invalid value: integer") && message.contains("usize") {
         message.push_str(": vertex indices and counts cannot be negative");
-    } else if let Some(field) = message.strip_prefix("missing field `").and_then(|m| m.strip_suffix('`')) {
-        // (a top-level field misspelt, `"Curve"`: the scene keeps it, unread,
-        // and serde_json says only that `curve` is missing)
+    } else if let Some(field) = message.strip_prefix("missing field `").and_then(|m| m.strip_suffix('`')).filter(|f| ["version", "curve"].contains(f)) {
+        // (a required top-level field misspelt, `"Curve"`: the scene keeps
+        // it, unread, and serde_json says only that `curve` is missing)
         let top: Option<serde_json::Map<String, Value>> = serde_json::from_str(text).ok();
         if let Some(key) = top.iter().flat_map(|m| m.keys()).find(|k| k.as_str() != field && resembles(k, field)) {
             message.push_str(&format!(" (the scene has `{key}`: did you mean `{field}`?)"));
@@ -650,9 +650,11 @@ impl Scene {
 
     /// Angles that look like degrees where radians are read: an arc that
     /// sweeps more than a turn, a shape turned by more than one, a
-    /// prescribed rotation of more than two turns (loops and twists of a
-    /// turn or two are real; `"end": 90` for a quarter arc made a 10-vertex
-    /// arc of 14 turns without a word). Each as a message naming the field.
+    /// prescribed rotation of more than two turns in a scene without a
+    /// state (loops and twists of a turn or two are real, and the editor's
+    /// saved results may roll further; `"end": 90` for a quarter arc made a
+    /// 10-vertex arc of 14 turns without a word). Each as a message naming
+    /// the field.
     pub fn angle_slips(&self) -> Vec<String> {
         let turns = |a: f64| a.abs() / std::f64::consts::TAU;
         let radians = "angles are in radians (90 degrees is 1.5708)";
@@ -662,14 +664,18 @@ impl Scene {
             && let Some(end) = c.end
         {
             let start = c.start.unwrap_or(0.0);
-            if turns(end - start) > 1.0 {
+            // (a full circle written with rounded numbers, 0 to 6.2832, is no slip)
+            if turns(end - start) > 1.0 + 1e-3 {
                 out.push(format!("curve: the arc sweeps {:.1} turns (start {start}, end {end}): {radians}", turns(end - start)));
             }
         }
-        if let Some(r) = c.rotation.filter(|&r| turns(r) > 1.0) {
+        if let Some(r) = c.rotation.filter(|&r| turns(r) > 1.0 + 1e-3) {
             out.push(format!("curve.rotation {r} is {:.1} turns: {radians}", turns(r)));
         }
-        for (i, t) in self.constraints.iter().enumerate().filter_map(|(i, c)| c.theta.map(|t| (i, t))) {
+        // (not in a saved result, with a state: the editor's twists roll a
+        // rod up past two turns, the paper's figure 3 among them)
+        let written = self.state.is_none();
+        for (i, t) in self.constraints.iter().enumerate().filter_map(|(i, c)| c.theta.filter(|_| written).map(|t| (i, t))) {
             if turns(t) > 2.0 {
                 out.push(format!("constraints[{i}].theta {t} is {:.1} turns: {radians}", turns(t)));
             }
@@ -832,12 +838,12 @@ impl Scene {
                     ),
                 ));
             }
-            // (whether a `fix` on this vertex, here or in an earlier entry, may be one of the two)
-            let fixes = self.constraints[..=i].iter().any(|e| e.vertex == c.vertex && e.fix.as_ref().is_some_and(|f| !f.is_empty()));
+            // (whether a `fix` on this vertex, here or in an earlier entry, names the dof)
+            let fixes = |dof: &str| self.constraints[..=i].iter().any(|e| e.vertex == c.vertex && e.fix.iter().flatten().any(|f| f == dof));
             for (dof, value) in prescribed {
                 constraints.insert(c.vertex, dof, value).map_err(|e| {
                     let hint = match e {
-                        ModelError::Contradictory { .. } if fixes => {
+                        ModelError::Contradictory { dof, .. } if fixes(dof) => {
                             " (`fix` holds a dof where the starting state has it; a prescribed value must agree, \
                              or drop one of the two)"
                         }

@@ -161,8 +161,9 @@ pub enum SolveError {
     /// (a load too large for anything to hold, say).
     Unreached { what: &'static str, reached: f64, iterations: usize },
     /// The solve came to rest only where a segment had shrunk to (nearly)
-    /// nothing, `from` to `to` (see [`COLLAPSED_CHORD`]): no equilibrium of
-    /// the rod, whose frame there is undefined.
+    /// nothing, `from` to `to` (see [`COLLAPSED_CHORD`]), with a residual
+    /// that only the round-off floors of that degenerate element accepted:
+    /// no equilibrium of the rod, whose frame there is undefined.
     Collapsed { from: usize, to: usize, iterations: usize },
 }
 
@@ -1020,17 +1021,6 @@ impl Solver {
             self.newton_within(q, &fixed, f1, &mut report, 4 * self.options.max_iterations)?;
         }
 
-        // A state where a segment has collapsed is no equilibrium, whatever
-        // its residual: its element's frame is undefined there, and the
-        // round-off floors, which grow as the chord's inverse square, accept
-        // anything (a newcomer's 3-vertex rod with both ends pinned at one
-        // point ended "converged" on a point, residual 5; 4 vertices, 3e26).
-        // (Checked on the end only: a path may pass through one and snap
-        // out of it, as a rod whose ends are brought together with its
-        // middle held on their line does, folding.)
-        if let Some((from, to)) = self.collapsed_segment(q) {
-            return Err(SolveError::Collapsed { from, to, iterations: report.iterations });
-        }
         // Final residual over every dof the user left free.
         let energy = self.assemble_cached(q);
         let (max_abs, potential) = match &self.residual_memo {
@@ -1043,6 +1033,23 @@ impl Solver {
                 (res.max_abs, res.potential)
             }
         };
+        // A segment collapsed to (nearly) a point where the residual is not
+        // small outright: no equilibrium. The element's frame is undefined
+        // there and the round-off floors, which grow as the chord's inverse
+        // square, accept anything (a newcomer's 3-vertex rod with both ends
+        // pinned at one point ended "converged" on a point, residual 5; 4
+        // vertices, 3e26). A short chord in equilibrium (a rod held straight
+        // under an axial load of 0.99995 EA: residual 1e-15, a reviewer's),
+        // or in the linear model, which has no frame to lose, stands. (The
+        // end only: a path may pass through a collapse and snap out of it,
+        // as a rod whose ends are brought together with its middle held on
+        // their line does, folding.)
+        if self.model != ModelKind::Linear
+            && !(max_abs <= COLLAPSED_RESIDUAL * self.force_scale)
+            && let Some((from, to)) = self.collapsed_segment(q)
+        {
+            return Err(SolveError::Collapsed { from, to, iterations: report.iterations });
+        }
         report.residual = max_abs;
         report.energy = potential - f1.iter().zip(&self.rest_q).map(|(a, b)| a * b).sum::<f64>();
         report.converged = true;
@@ -2393,10 +2400,15 @@ fn smallest_substep(slender: f64) -> f64 {
 const MAX_SADDLE_SPLITS: usize = 64;
 
 /// A chord shorter than this fraction of its rest length is a collapsed
-/// segment, and a solve that ends with one fails (see [`Solver::solve`]):
-/// a strain of -0.9999, which no rod takes, while the round-off floors
-/// there are at most 1e8 times their rest size.
+/// segment, and a solve that ends with one and a residual above
+/// [`COLLAPSED_RESIDUAL`] fails (see [`SolveError::Collapsed`]): a strain
+/// of -0.9999, while the round-off floors there are at most 1e8 times their
+/// rest size.
 const COLLAPSED_CHORD: f64 = 1e-4;
+
+/// A residual within this fraction of the force scale outright (no
+/// round-off floor) is an equilibrium even with a collapsed chord.
+const COLLAPSED_RESIDUAL: f64 = 1e-8;
 
 /// Curves with at least this many open elements are assembled on two threads.
 const PARALLEL_ELEMENTS: usize = 4096;
