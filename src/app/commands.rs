@@ -82,7 +82,7 @@ pub const LINE_COMMANDS: &[(&str, &str)] = &[
     ("<Home> <End>", "move it to the line's start / end (C-b and C-e too)"),
     ("<BS> <Del>", "delete before / under the cursor (BS on an empty line leaves it)"),
     ("<C-u> <C-w>", "delete to the line's start / the word before the cursor"),
-    ("<Up> <Down>", "recall earlier lines that begin with what is typed"),
+    ("<Up> <Down>", "recall earlier lines that begin with the text before the cursor"),
 ];
 
 /// What the mouse does.

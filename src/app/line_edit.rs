@@ -1,6 +1,7 @@
 //! The command line being typed after `:`: its text, a cursor that moves
 //! within it, and recall of the lines run before (as vim's command line:
-//! Up recalls the latest earlier line that begins with what was typed).
+//! Up recalls the latest earlier line that begins with the text before the
+//! cursor).
 
 /// The longest command line kept (a paste past it is cut there).
 pub const MAX_LINE: usize = 4096;
@@ -39,8 +40,17 @@ pub enum Edit {
 pub struct LineEdit {
     text: String,
     cursor: usize,
-    /// The history entry shown and the text typed before recall began.
-    recall: Option<(usize, String)>,
+    /// While recalling: the history entry shown, and the line and cursor as
+    /// they were typed before recall began (the text before that cursor is
+    /// what recalled lines begin with).
+    recall: Option<(usize, LineBefore)>,
+}
+
+/// The typed line recall started from.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+struct LineBefore {
+    text: String,
+    cursor: usize,
 }
 
 impl LineEdit {
@@ -123,13 +133,16 @@ impl LineEdit {
     }
 
     /// One step through `history` among the lines that begin with the text
-    /// typed before recall began; past the newest, that text again.
+    /// before the cursor when recall began (as in vim); past the newest, the
+    /// typed line again, its cursor where it was. Where nothing matches at
+    /// all, nothing changes.
     fn recall_step(&mut self, history: &[String], older: bool) {
         let (at, typed) = match self.recall.take() {
             Some((at, typed)) => (Some(at), typed),
-            None => (None, self.text.clone()),
+            None => (None, LineBefore { text: self.text.clone(), cursor: self.cursor }),
         };
-        let matches = |i: &usize| history[*i].starts_with(typed.as_str());
+        let prefix = &typed.text[..typed.cursor];
+        let matches = |i: &usize| history[*i].starts_with(prefix);
         let next = if older {
             (0..at.unwrap_or(history.len())).rev().find(matches)
         } else {
@@ -138,16 +151,14 @@ impl LineEdit {
         match (next, at) {
             (Some(i), _) => {
                 self.text = history[i].clone();
+                self.cursor = self.text.len();
                 self.recall = Some((i, typed));
             }
             // (nothing older: the shown line stays)
-            (None, Some(at)) if older => {
-                self.recall = Some((at, typed));
-                return;
-            }
-            (None, _) => self.text = typed,
+            (None, Some(at)) if older => self.recall = Some((at, typed)),
+            // (past the newest, or no match at all: the typed line as it was)
+            (None, _) => (self.text, self.cursor) = (typed.text, typed.cursor),
         }
-        self.cursor = self.text.len();
     }
 }
 
@@ -263,6 +274,25 @@ mod tests {
         let mut l = typed("z");
         l.apply(Edit::Older, &history);
         assert_eq!(l.text(), "z", "no match: unchanged");
+        // (as in vim) the text before the cursor is what recalled lines
+        // begin with; past the newest, the typed line and its cursor back;
+        // no match at all leaves the cursor where it was
+        let mut l = typed("w zz");
+        for e in [Edit::Left, Edit::Left] {
+            l.apply(e, &history);
+        }
+        l.apply(Edit::Older, &history);
+        assert_eq!(l.split(), ("w b.json", ""));
+        l.apply(Edit::Newer, &history);
+        assert_eq!(l.split(), ("w ", "zz"), "the typed line, cursor and all");
+        let mut l = typed("qq");
+        l.apply(Edit::Left, &history);
+        l.apply(Edit::Older, &history);
+        assert_eq!(l.split(), ("q", ""), "q matches the line q");
+        let mut l = typed("xy");
+        l.apply(Edit::Left, &history);
+        l.apply(Edit::Older, &history);
+        assert_eq!(l.split(), ("x", "y"), "no match: nothing moves");
     }
 
     #[test]
