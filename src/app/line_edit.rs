@@ -10,6 +10,7 @@ pub const MAX_LINE: usize = 4096;
 pub const MAX_HISTORY: usize = 100;
 
 use serde::{Deserialize, Serialize};
+use unicode_segmentation::UnicodeSegmentation;
 
 /// One edit of the command line.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -92,26 +93,16 @@ impl LineEdit {
                 if self.text.is_empty() {
                     return false;
                 }
-                if let Some(c) = self.text[..self.cursor].chars().next_back() {
-                    self.cursor -= c.len_utf8();
-                    self.text.remove(self.cursor);
-                }
+                let start = self.previous_boundary();
+                self.text.replace_range(start..self.cursor, "");
+                self.cursor = start;
             }
             Edit::Delete => {
-                if self.cursor < self.text.len() {
-                    self.text.remove(self.cursor);
-                }
+                let end = self.next_boundary();
+                self.text.replace_range(self.cursor..end, "");
             }
-            Edit::Left => {
-                if let Some(c) = self.text[..self.cursor].chars().next_back() {
-                    self.cursor -= c.len_utf8();
-                }
-            }
-            Edit::Right => {
-                if let Some(c) = self.text[self.cursor..].chars().next() {
-                    self.cursor += c.len_utf8();
-                }
-            }
+            Edit::Left => self.cursor = self.previous_boundary(),
+            Edit::Right => self.cursor = self.next_boundary(),
             Edit::Home => self.cursor = 0,
             Edit::End => self.cursor = self.text.len(),
             Edit::DeleteToStart => {
@@ -130,6 +121,19 @@ impl LineEdit {
             Edit::Newer => self.recall_step(history, false),
         }
         true
+    }
+
+    /// Where the character the user sees before the cursor starts: a
+    /// grapheme cluster, so that a letter and its combining accent (`e`
+    /// and U+0301) move and delete as one, the cursor never resting on the
+    /// zero-width accent (where it did not show).
+    fn previous_boundary(&self) -> usize {
+        self.text[..self.cursor].grapheme_indices(true).next_back().map_or(0, |(i, _)| i)
+    }
+
+    /// Where the character the user sees under the cursor ends.
+    fn next_boundary(&self) -> usize {
+        self.text[self.cursor..].graphemes(true).next().map_or(self.cursor, |g| self.cursor + g.len())
     }
 
     /// One step through `history` among the lines that begin with the text
@@ -222,6 +226,21 @@ mod tests {
         l.apply(Edit::Left, &[]);
         l.apply(Edit::Delete, &[]);
         assert_eq!(l.text(), "w .json");
+    }
+
+    /// A letter with a combining accent is one character to the cursor
+    /// (a reviewer's: the cursor rested on the zero-width accent, unseen).
+    #[test]
+    fn a_combining_accent_moves_and_deletes_with_its_letter() {
+        let mut l = typed("w e\u{301}x");
+        l.apply(Edit::Left, &[]);
+        l.apply(Edit::Left, &[]);
+        assert_eq!(l.split(), ("w ", "e\u{301}x"));
+        l.apply(Edit::Delete, &[]);
+        assert_eq!(l.text(), "w x");
+        let mut l = typed("w e\u{301}");
+        l.apply(Edit::Backspace, &[]);
+        assert_eq!(l.text(), "w ");
     }
 
     #[test]

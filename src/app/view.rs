@@ -570,10 +570,11 @@ fn first_that_fits<const N: usize>(variants: [String; N], fits: impl Fn(&str) ->
 fn command_line(line: &LineEdit, width: usize) -> Line<'static> {
     let columns = |t: &str| Span::raw(t).width();
     let (before, after) = line.split();
-    let mut rest = after.chars();
-    let under = rest.next();
+    // (the character under the cursor as the user sees it: a letter with
+    // its combining accents)
+    let under = unicode_segmentation::UnicodeSegmentation::graphemes(after, true).next();
     let cursor = under.map_or("█".to_string(), String::from);
-    let (head, tail) = (format!(":{before}"), rest.as_str());
+    let (head, tail) = (format!(":{before}"), &after[under.map_or(0, str::len)..]);
     let (wh, wc, wt) = (columns(&head), columns(&cursor), columns(tail));
     let room = width.saturating_sub(wc);
     let (head, tail) = if room == 0 {
@@ -740,6 +741,13 @@ mod tests {
         let middle = format!("w {}Y{}", "x".repeat(20), "z".repeat(20));
         assert_eq!(shown(&middle, 21, 12), ("…xxxYzzzzzz…".into(), 12), "else around the cursor");
         assert_eq!(shown("w abcdefgh", 2, 1), ("g".into(), 1), "the cursor alone");
+        // a letter and its combining accent under the cursor together
+        let mut line = LineEdit::with_text("w e\u{301}x");
+        line.apply(super::super::line_edit::Edit::Left, &[]);
+        line.apply(super::super::line_edit::Edit::Left, &[]);
+        let spans = command_line(&line, 20).spans;
+        assert_eq!(spans[1].content, "e\u{301}");
+        assert_eq!(spans[2].content, "x");
     }
     #[test]
     fn rounding_never_shows_minus_zero() {
