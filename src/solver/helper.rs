@@ -156,17 +156,38 @@ impl Helper {
     }
 
     /// `f` over `0..len` in two halves, `0..mid` here and `mid..len` on the
-    /// helper (`mid` a multiple of four), where `len` is at least
-    /// `parallel_from`; else over the whole here (and the second result is
-    /// `None`).
+    /// helper (`mid` a multiple of four, see [`middle`]), where `len` is at
+    /// least `parallel_from`; else over the whole here (and the second
+    /// result is `None`).
     pub(crate) fn halves<R: Send>(&self, len: usize, parallel_from: usize, f: impl Fn(std::ops::Range<usize>) -> R + Sync) -> (R, Option<R>) {
-        if len < parallel_from.max(8) {
-            return (f(0..len), None);
+        match middle(len, parallel_from) {
+            Some(mid) => {
+                let (a, b) = self.join(|| f(0..mid), || f(mid..len));
+                (a, Some(b))
+            }
+            None => (f(0..len), None),
         }
-        let mid = len / 8 * 4;
-        let (a, b) = self.join(|| f(0..mid), || f(mid..len));
-        (a, Some(b))
     }
+
+    /// [`Helper::halves`] writing into `data`: `f` gets each half and the
+    /// index in `data` it starts at.
+    pub(crate) fn halves_mut<T: Send, R: Send>(&self, data: &mut [T], parallel_from: usize, f: impl Fn(&mut [T], usize) -> R + Sync) -> (R, Option<R>) {
+        match middle(data.len(), parallel_from) {
+            Some(mid) => {
+                let (first, second) = data.split_at_mut(mid);
+                let (a, b) = self.join(|| f(first, 0), || f(second, mid));
+                (a, Some(b))
+            }
+            None => (f(data, 0), None),
+        }
+    }
+}
+
+/// Where [`Helper::halves`] splits `0..len`: half way, down to a multiple
+/// of four (the passes' lanes of four stay as on one thread), where `len`
+/// is at least `parallel_from`.
+fn middle(len: usize, parallel_from: usize) -> Option<usize> {
+    (len >= parallel_from.max(8)).then_some(len / 8 * 4)
 }
 
 impl Drop for Inner {

@@ -1081,9 +1081,9 @@ impl Solver {
     /// than [`COLLAPSED_CHORD`] of its rest length, as its two vertices.
     fn collapsed_segment(&self, u: &[f64]) -> Option<(usize, usize)> {
         let short = |&(&(a, b), q0): &(&(usize, usize), &[f64; 6])| {
-            let (cx, cy) = (q0[3] + (u[3 * b] - u[3 * a]), q0[4] + (u[3 * b + 1] - u[3 * a + 1]));
+            let lq = local_q(q0, u, a, b);
             // (squared lengths; a NaN chord is no collapse: the residual says NaN)
-            cx * cx + cy * cy < COLLAPSED_CHORD * COLLAPSED_CHORD * (q0[3] * q0[3] + q0[4] * q0[4])
+            lq[3] * lq[3] + lq[4] * lq[4] < COLLAPSED_CHORD * COLLAPSED_CHORD * (q0[3] * q0[3] + q0[4] * q0[4])
         };
         self.pairs.iter().zip(&self.rest_local).find(short).map(|(&p, _)| p)
     }
@@ -1573,15 +1573,7 @@ impl Solver {
                 }
             }
         };
-        let elements = self.pairs.len();
-        let acc_e = &mut acc[..elements];
-        if elements >= PARALLEL_ELEMENTS {
-            let mid = elements / 8 * 4;
-            let (first, second) = acc_e.split_at_mut(mid);
-            self.helper.join(|| turns(first, 0), || turns(second, mid));
-        } else {
-            turns(acc_e, 0);
-        }
+        self.helper.halves_mut(&mut acc[..self.pairs.len()], PARALLEL_ELEMENTS, turns);
         // Per vertex, the mean over its elements, summed in their order.
         for v in 0..self.n {
             let i = 3 * v + 2;
@@ -2252,20 +2244,12 @@ fn residual_pass(helper: &helper::Helper, r: &mut [f64], fixed: &[bool], grad: &
         // On two threads where the curve is long: the largest of a set does
         // not depend on the order (NaN never wins, and neither `|r|` nor
         // `|r| - tol |g|` is ever `-0.0`).
-        let len = r.len();
-        let parts = if len >= 3 * PARALLEL_ELEMENTS {
-            let mid = len / 8 * 4;
-            let (r1, r2) = r.split_at_mut(mid);
-            let (first, second) = helper.join(
-                || unloaded_pass(r1, &fixed[..mid], &grad[..mid], &gabs[..mid], tol),
-                || unloaded_pass(r2, &fixed[mid..len], &grad[mid..len], &gabs[mid..len], tol),
-            );
-            [first, second]
-        } else {
-            let all = unloaded_pass(r, fixed, grad, gabs, tol);
-            [all, all]
+        let part = |r: &mut [f64], from: usize| {
+            let dofs = from..from + r.len();
+            unloaded_pass(r, &fixed[dofs.clone()], &grad[dofs.clone()], &gabs[dofs], tol)
         };
-        for (a, e, n) in parts {
+        let (first, second) = helper.halves_mut(r, 3 * PARALLEL_ELEMENTS, part);
+        for (a, e, n) in std::iter::once(first).chain(second) {
             max_abs = if a > max_abs { a } else { max_abs };
             excess = if e > excess { e } else { excess };
             nan |= n;
