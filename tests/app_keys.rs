@@ -38,6 +38,14 @@ fn drive(app: &mut App, events: Vec<Event>) {
     app::run(&mut terminal, app, &mut events.into_iter(), &mut |_, _| {}).unwrap();
 }
 
+/// A fresh directory of this test run's own for files a test writes
+/// (`name` tells the tests apart; each removes its directory at the end).
+fn scratch_dir(name: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("flexcurve-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
 fn default_app() -> App {
     App::new(app::default_scene(), None).unwrap()
 }
@@ -255,8 +263,7 @@ fn a_count_of_zero_is_one_but_on_g() {
 /// line leaves it, as before.
 #[test]
 fn the_command_line_edits_at_its_cursor_and_recalls_earlier_lines() {
-    let dir = std::env::temp_dir().join(format!("flexcurve-line-edit-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("line-edit");
     let nokey = |c| code(c, KeyModifiers::NONE);
     let ctrl = |c| code(KeyCode::Char(c), KeyModifiers::CONTROL);
     let mut a = default_app();
@@ -303,8 +310,7 @@ fn the_command_line_edits_at_its_cursor_and_recalls_earlier_lines() {
 /// a script's `:w out.json` runs again.
 #[test]
 fn saving_over_a_file_that_is_no_scene_asks_for_w_bang() {
-    let dir = std::env::temp_dir().join(format!("flexcurve-wbang-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("wbang");
     let notes = dir.join("notes.json");
     std::fs::write(&notes, "{\"precious\": true}").unwrap();
     let mut a = default_app();
@@ -398,8 +404,7 @@ fn quitting_asks_when_there_are_unsaved_changes() {
 
 #[test]
 fn saving_keeps_state_and_constraints() {
-    let dir = std::env::temp_dir().join(format!("flexcurve-app-keys-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("app-keys");
     let path = dir.join("bent.json");
     let mut a = default_app();
     drive(&mut a, keys("5k20Gxm"));
@@ -437,8 +442,7 @@ fn undoing_back_to_the_saved_state_leaves_nothing_unsaved() {
     assert!(!a.is_dirty(), "back to the scene as opened");
     drive(&mut a, vec![code(KeyCode::Char('r'), KeyModifiers::CONTROL)]);
     assert!(a.is_dirty(), "redone");
-    let dir = std::env::temp_dir().join(format!("flexcurve-app-keys-undo-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("app-keys-undo");
     let path = dir.join("saved.json");
     drive(&mut a, keys(&format!("k:w {}\n", path.display())));
     assert!(!a.is_dirty());
@@ -473,8 +477,7 @@ fn undoing_back_to_the_saved_state_leaves_nothing_unsaved() {
 /// it would replace the recording with the scene. Elsewhere it saves.
 #[test]
 fn saving_over_the_recording_is_refused() {
-    let dir = std::env::temp_dir().join(format!("flexcurve-app-keys-rec-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = scratch_dir("app-keys-rec");
     let rec = dir.join("session.keys");
     std::fs::write(&rec, "# a recording\n").unwrap();
     let mut a = default_app();

@@ -1451,6 +1451,10 @@ fn a_rod_squeezed_onto_a_point_is_a_collapse_not_an_equilibrium() {
     let mut solver = Solver::new(&curve, &Material::default(), ModelKind::Nonlinear).unwrap();
     let eq = solver.solve(step(&State::rest(&curve), &cons)).expect("a loop");
     assert!(eq.report.residual < 1e-8 && chords_within(&eq, 11, 0.9), "{:?}", eq.report);
+    // (a reviewer's) the linear model, which has no frame to lose, solves it too
+    let mut linear = Solver::new(&curve, &Material::default(), ModelKind::Linear).unwrap();
+    let eq = linear.solve(step(&State::rest(&curve), &cons)).expect("linear: no collapse");
+    assert!(eq.report.residual < 1e-8, "{:?}", eq.report);
     // 10 vertices, 3 and 5 brought to (2.5, 0), 4 held on y = 0: a fold at 4
     let curve = line(10);
     let mut cons = Constraints::new();
@@ -1463,19 +1467,9 @@ fn a_rod_squeezed_onto_a_point_is_a_collapse_not_an_equilibrium() {
     let eq = solver.solve(step(&State::rest(&curve), &cons)).expect("a fold");
     assert!(eq.report.residual < 1e-8 && chords_within(&eq, 10, 0.5), "{:?} {:?}", eq.report, eq.state);
     assert!((eq.state.point(4).x - 2.5).abs() > 0.5, "vertex 4 away from the pins: {:?}", eq.state.point(4));
-    // (a reviewer's) the linear model, which has no frame to lose, solves
-    // the 11-vertex rod's ends at one point; and a segment held straight
-    // under an axial load of 0.99995 EA, its chord 5e-5 in equilibrium
-    // (residual at round-off), stands
-    let curve = line(11);
-    let mut cons = Constraints::new();
-    for v in [0, 10] {
-        cons.set(v, Dof::X, 0.0);
-        cons.set(v, Dof::Y, 0.0);
-    }
-    let mut linear = Solver::new(&curve, &Material::default(), ModelKind::Linear).unwrap();
-    let eq = linear.solve(step(&State::rest(&curve), &cons)).expect("linear: no collapse");
-    assert!(eq.report.residual < 1e-8, "{:?}", eq.report);
+    // (a reviewer's) a segment held straight under an axial load of
+    // 0.99995 EA, its chord 5e-5 in equilibrium (residual at round-off),
+    // stands
     let curve = line(2);
     let mut cons = Constraints::new();
     clamp(&mut cons, &curve, 0);

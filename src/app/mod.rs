@@ -332,13 +332,11 @@ impl App {
         // still ends the drag it belongs to)
         if let Event::Mouse(m) = event
             && !matches!(m.kind, crossterm::event::MouseEventKind::Drag(_) | crossterm::event::MouseEventKind::Up(_) | crossterm::event::MouseEventKind::Moved)
+            && let Some(screen) = self.screen.get()
+            && (m.column >= screen.right() || m.row >= screen.bottom())
         {
-            if let Some(screen) = self.screen.get()
-                && (m.column >= screen.right() || m.row >= screen.bottom())
-            {
-                self.fail(format!("mouse event at column {}, row {} is off the {}x{} screen", m.column, m.row, screen.width, screen.height));
-                return;
-            }
+            self.fail(format!("mouse event at column {}, row {} is off the {}x{} screen", m.column, m.row, screen.width, screen.height));
+            return;
         }
         if self.too_small() && !matches!(event, Event::Resize(..)) {
             // (nothing shows what a key would do: only q, which the screen

@@ -559,8 +559,6 @@ fn first_that_fits<const N: usize>(variants: [String; N], fits: impl Fn(&str) ->
     String::new()
 }
 
-/// `text` if it fits in `width` columns, else as much of its end as fits
-/// behind a `…`.
 /// The command line on one row of `width` columns: `:`, the text, and the
 /// cursor, a `█` at the end or the character under it in reverse video
 /// (no colour needed). Where it does not fit (a long path used to wrap and
@@ -704,6 +702,7 @@ impl Widget for &App {
 
 #[cfg(test)]
 mod tests {
+    use super::super::line_edit::Edit;
     use super::*;
 
     #[test]
@@ -721,7 +720,7 @@ mod tests {
     fn shown(typed: &str, left: usize, width: usize) -> (String, usize) {
         let mut line = LineEdit::with_text(typed);
         for _ in 0..left {
-            line.apply(super::super::line_edit::Edit::Left, &[]);
+            line.apply(Edit::Left, &[]);
         }
         let shown = command_line(&line, width);
         (shown.spans.iter().map(|s| s.content.as_ref()).collect(), shown.width())
@@ -743,12 +742,13 @@ mod tests {
         assert_eq!(shown("w abcdefgh", 2, 1), ("g".into(), 1), "the cursor alone");
         // a letter and its combining accent under the cursor together
         let mut line = LineEdit::with_text("w e\u{301}x");
-        line.apply(super::super::line_edit::Edit::Left, &[]);
-        line.apply(super::super::line_edit::Edit::Left, &[]);
+        line.apply(Edit::Left, &[]);
+        line.apply(Edit::Left, &[]);
         let spans = command_line(&line, 20).spans;
         assert_eq!(spans[1].content, "e\u{301}");
         assert_eq!(spans[2].content, "x");
     }
+
     #[test]
     fn rounding_never_shows_minus_zero() {
         assert_eq!(round(-0.0001, 3), "0.000");

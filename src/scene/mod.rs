@@ -674,10 +674,11 @@ impl Scene {
         }
         // (not in a saved result, with a state: the editor's twists roll a
         // rod up past two turns, the paper's figure 3 among them)
-        let written = self.state.is_none();
-        for (i, t) in self.constraints.iter().enumerate().filter_map(|(i, c)| c.theta.filter(|_| written).map(|t| (i, t))) {
-            if turns(t) > 2.0 {
-                out.push(format!("constraints[{i}].theta {t} is {:.1} turns: {radians}", turns(t)));
+        if self.state.is_none() {
+            for (i, t) in self.constraints.iter().enumerate().filter_map(|(i, c)| c.theta.map(|t| (i, t))) {
+                if turns(t) > 2.0 {
+                    out.push(format!("constraints[{i}].theta {t} is {:.1} turns: {radians}", turns(t)));
+                }
             }
         }
         out
